@@ -1,0 +1,211 @@
+"""The Python API: fold a sequence of sampled curves.
+
+>>> import numpy as np
+>>> t = np.linspace(0.0, 10.0, 50)[:, None]
+>>> edge1 = np.hstack([t, np.zeros_like(t), np.zeros_like(t)])
+>>> fold = edge1 + [0.0, 2.0, 0.0]
+>>> edge2 = edge1 + [0.0, 4.0, 0.0]
+>>> result = fold_polylines([edge1, fold, edge2], divisions=10, angle=60)
+>>> result.converged, round(result.crease_angle[1], 6)
+(True, 60.0)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import fold as folding
+from .network import build_network, prepare_curves
+from .solvers import (
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_MAX_SECONDS,
+    DEFAULT_SOLVER,
+    DEFAULT_TOLERANCE,
+    FoldProblem,
+    SolveResult,
+    get_solver,
+)
+from .errors import InputError
+
+
+@dataclass
+class FoldResult:
+    """A folded network.
+
+    Attributes
+    ----------
+    network : Network
+    flat : (n, 3) float
+        Division points on the flat drawing; point k is row k // columns.
+    start : (n, 3) float
+        After the fold rotation, before relaxing.
+    positions : (n, 3) float
+        Relaxed.
+    solve : SolveResult or None
+        None for a fold of angle 0 (nothing to relax).
+    solver : str
+    angles : (f,) float
+        Requested angle per fold, degrees.
+    """
+
+    network: object
+    flat: np.ndarray
+    start: np.ndarray
+    positions: np.ndarray
+    solve: SolveResult | None
+    solver: str
+    angles: np.ndarray
+    reversed: list
+    tolerance: object
+
+    @property
+    def springs(self):
+        """(m, 2) int: every spring of the paper's network."""
+        return self.network.edges_vertices
+
+    @property
+    def rest_lengths(self):
+        """(m,) float."""
+        return self.network.edges_restlength
+
+    @property
+    def grid_shape(self):
+        """(rows, columns)."""
+        return self.network.grid_shape
+
+    @property
+    def history(self):
+        """(k, 2) float: seconds since the solve began, max relative strain."""
+        if self.solve is None:
+            return np.array([[0.0, self.max_strain]])
+        return self.solve.history
+
+    @property
+    def converged(self) -> bool:
+        return True if self.solve is None else self.solve.converged
+
+    @property
+    def stop_reason(self) -> str:
+        return "flat" if self.solve is None else self.solve.stop_reason
+
+    @property
+    def iterations(self) -> int:
+        return 0 if self.solve is None else self.solve.iterations
+
+    @property
+    def seconds(self) -> float:
+        return 0.0 if self.solve is None else self.solve.seconds
+
+    @property
+    def strains(self):
+        """(m,) float: (D - d) / d of every spring."""
+        return self.network.strains(self.positions)
+
+    @property
+    def max_strain(self) -> float:
+        return float(np.abs(self.strains).max())
+
+    @property
+    def rms_strain(self) -> float:
+        return float(np.sqrt(np.mean(self.strains**2)))
+
+    @property
+    def crease_angles(self):
+        """Per fold row: (divisions,) float, degrees."""
+        return folding.crease_angles(self.network, self.positions)
+
+    @property
+    def crease_angle(self):
+        """(min, mean, max) crease angle reached, degrees (the first fold)."""
+        return self.crease_summary[0]
+
+    @property
+    def crease_summary(self):
+        """Per fold row: (min, mean, max) degrees."""
+        return folding.crease_summary(self.network, self.positions)
+
+    def polylines(self):
+        """Rows and columns of the relaxed grid as arrays.
+
+        Returns
+        -------
+        rows : list of (columns, 3) float
+        columns : list of (rows, 3) float
+        """
+        grid = self.network.rows(self.positions)
+        return [grid[i] for i in range(grid.shape[0])], [grid[:, j] for j in range(grid.shape[1])]
+
+
+def _angles_for(network, angle):
+    folds = len(network.fold_rows)
+    values = np.atleast_1d(np.asarray(angle, dtype=float))
+    if len(values) == 1:
+        values = np.repeat(values, folds)
+    if len(values) != folds:
+        raise InputError(f"angle: got {len(values)} values for {folds} fold curves")
+    for value in values:
+        if not np.isfinite(value) or abs(value) > 180.0:
+            raise InputError(f"angle {value:g}: must be a finite number of degrees in [-180, 180]")
+    return values
+
+
+def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None, max_seconds=None,
+                   max_iterations=None, absolute_tolerance=None, names=None, fixed=None, **solver_options):
+    """Fold a sheet along curves (CURVED.IT, paper 3.3).
+
+    Parameters
+    ----------
+    curves : sequence of (k, 3) float
+        Dense samples of edge1, the fold curve(s) and edge2, in that order.
+    divisions : int
+        Segments each curve is divided into (equal arc length).
+    angle : float or sequence of float
+        Fold angle(s), degrees in [-180, 180]; one for all folds or one each.
+    solver : {"newton", "paper", "dr"}
+    tol : float, optional
+        Max relative strain to reach; default per solver (newton 1e-9).
+    max_seconds, max_iterations : caps; default per solver.
+    absolute_tolerance : float, optional
+        The document's absolute tolerance, in the curves' units.
+
+    Returns
+    -------
+    FoldResult
+    """
+    if isinstance(divisions, bool) or not isinstance(divisions, (int, np.integer)) or divisions < 1:
+        raise InputError(f"division count {divisions!r}: must be an integer >= 1")
+    drawing = prepare_curves(curves, names=names, absolute_tolerance=absolute_tolerance)
+    # Work near the origin: a drawing 1e7 units away keeps its digits.
+    shift = drawing.origin
+    drawing.curves = [c - shift for c in drawing.curves]
+    network = build_network(drawing, int(divisions))
+    angles = _angles_for(network, angle)
+    start = folding.fold_start(network, angles)
+    if np.all(angles == 0):
+        solve = None
+        positions = start.copy()
+    else:
+        module = get_solver(solver)
+        problem = FoldProblem(network=network, start=start, angles=angles, fixed=fixed)
+        solve = module.solve(
+            problem,
+            tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),
+            max_iterations=DEFAULT_MAX_ITERATIONS[solver] if max_iterations is None else int(max_iterations),
+            max_seconds=DEFAULT_MAX_SECONDS[solver] if max_seconds is None else float(max_seconds),
+            **solver_options,
+        )
+        positions = solve.positions
+    network.vertices_xyz = network.vertices_xyz + shift
+    network.fold_curves = [c + shift for c in network.fold_curves]
+    return FoldResult(
+        network=network,
+        flat=network.vertices_xyz,
+        start=start + shift,
+        positions=positions + shift,
+        solve=solve,
+        solver=solver,
+        angles=angles,
+        reversed=drawing.reversed,
+        tolerance=drawing.tolerance,
+    )

@@ -1,0 +1,271 @@
+"""Polyline geometry in numpy: arc length, division, closest points, planes.
+
+rhino3dm has no ``ClosestPoint``, ``GetLength`` or ``DivideByCount`` for general
+curves, so the adapter samples every curve densely and the work is done here on
+the samples. Nothing in this module knows about Rhino.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+
+def drop_repeated_points(points, tol):
+    """Remove consecutive points closer than ``tol``: zero-length segments.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    tol : float
+
+    Returns
+    -------
+    (k, 3) float, k <= n, first and last point kept.
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2:
+        return points
+    keep = np.ones(len(points), dtype=bool)
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    keep[1:] = steps > tol
+    kept = points[keep]
+    if not keep[-1] and len(kept) > 1:
+        kept[-1] = points[-1]  # keep the true end point, drop the one before it
+    return kept
+
+
+def arc_lengths(points):
+    """Cumulative arc length at each vertex of a polyline, (n,) float, starting at 0."""
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def divide_polyline(points, count):
+    """Divide a polyline into ``count`` pieces of equal arc length.
+
+    Like Rhino's Divide command on the curve the polyline samples.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    count : int
+        Number of segments, >= 1.
+
+    Returns
+    -------
+    (count + 1, 3) float
+        Division points, the first and the last being the polyline's ends.
+
+    Examples
+    --------
+    >>> divide_polyline(np.array([[0., 0, 0], [1, 0, 0], [1, 1, 0]]), 4)[:, :2].tolist()
+    [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0], [1.0, 0.5], [1.0, 1.0]]
+    """
+    points = np.asarray(points, dtype=float)
+    s = arc_lengths(points)
+    targets = np.linspace(0.0, s[-1], count + 1)
+    segment = np.clip(np.searchsorted(s, targets, side="right") - 1, 0, len(points) - 2)
+    span = s[segment + 1] - s[segment]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(span > 0, (targets - s[segment]) / span, 0.0)
+    divided = points[segment] + t[:, None] * (points[segment + 1] - points[segment])
+    divided[0], divided[-1] = points[0], points[-1]
+    return divided
+
+
+def vertex_tangents(points):
+    """Unit tangents at the vertices of a polyline, (n, 3) float.
+
+    At an interior vertex the tangent bisects the two segments, so that a kink
+    gets the mean direction rather than the one of either side.
+    """
+    seg = np.diff(points, axis=0)
+    seg /= np.linalg.norm(seg, axis=1)[:, None]
+    tangents = np.empty_like(points)
+    tangents[0], tangents[-1] = seg[0], seg[-1]
+    mean = seg[:-1] + seg[1:]
+    norm = np.linalg.norm(mean, axis=1)
+    # A reversal (180 degree kink) has no bisector: fall back to the incoming segment.
+    tangents[1:-1] = np.where(norm[:, None] > 1e-12, mean / np.maximum(norm, 1e-300)[:, None], seg[:-1])
+    return tangents
+
+
+def closest_points_on_polyline(polyline, queries):
+    """Closest points on a polyline and the unit tangent there.
+
+    Exact for the polyline: candidates are the segments next to every vertex
+    within (nearest vertex distance + half the longest segment) of the query,
+    which always contains the closest segment.
+
+    Parameters
+    ----------
+    polyline : (n, 3) float, n >= 2
+    queries : (q, 3) float
+
+    Returns
+    -------
+    points : (q, 3) float
+    tangents : (q, 3) float
+        Tangents interpolated between the vertex tangents of the segment, so
+        that they turn smoothly along a densely sampled curve.
+    parameters : (q,) float
+        Arc length of each closest point along the polyline.
+    """
+    from scipy.spatial import cKDTree
+
+    polyline = np.asarray(polyline, dtype=float)
+    queries = np.asarray(queries, dtype=float)
+    seg_start, seg_vec = polyline[:-1], np.diff(polyline, axis=0)
+    seg_len2 = np.einsum("ij,ij->i", seg_vec, seg_vec)
+    half_longest = 0.5 * np.sqrt(seg_len2.max())
+    tree = cKDTree(polyline)
+    nearest, _ = tree.query(queries)
+    candidates = tree.query_ball_point(queries, nearest + half_longest + 1e-12 * (1.0 + nearest))
+    tangents_v = vertex_tangents(polyline)
+    s = arc_lengths(polyline)
+    nseg = len(seg_vec)
+    out_p = np.empty_like(queries)
+    out_t = np.empty_like(queries)
+    out_s = np.empty(len(queries))
+    for k, verts in enumerate(candidates):
+        verts = np.asarray(verts, dtype=int)
+        segs = np.unique(np.concatenate([verts - 1, verts]))
+        segs = segs[(segs >= 0) & (segs < nseg)]
+        d = queries[k] - seg_start[segs]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.clip(np.einsum("ij,ij->i", d, seg_vec[segs]) / seg_len2[segs], 0.0, 1.0)
+        t = np.nan_to_num(t)
+        foot = seg_start[segs] + t[:, None] * seg_vec[segs]
+        best = int(np.argmin(np.einsum("ij,ij->i", queries[k] - foot, queries[k] - foot)))
+        i, ti = segs[best], t[best]
+        out_p[k] = foot[best]
+        tan = (1.0 - ti) * tangents_v[i] + ti * tangents_v[i + 1]
+        out_t[k] = tan / np.linalg.norm(tan)
+        out_s[k] = s[i] + ti * (s[i + 1] - s[i])
+    return out_p, out_t, out_s
+
+
+def plane_normal_convention(normal):
+    """Orient a plane normal: positive Z; for a vertical plane positive Y, then X."""
+    normal = np.asarray(normal, dtype=float)
+    normal = normal / np.linalg.norm(normal)
+    for axis in (2, 1, 0):
+        if abs(normal[axis]) > 1e-9:
+            return normal if normal[axis] > 0 else -normal
+    return normal
+
+
+def fit_plane(points):
+    """Least-squares plane through points.
+
+    Parameters
+    ----------
+    points : (n, 3) float, not all on one line
+
+    Returns
+    -------
+    origin : (3,) float
+        The centroid.
+    normal : (3,) float
+        Unit normal, oriented by :func:`plane_normal_convention`.
+    deviation : float
+        Largest distance of a point from the plane.
+    """
+    points = np.asarray(points, dtype=float)
+    origin = points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(points - origin, full_matrices=False)
+    normal = plane_normal_convention(vt[2])
+    deviation = float(np.abs((points - origin) @ normal).max())
+    if sv[1] <= 1e-12 * max(sv[0], 1e-300):
+        raise InputError("the curves lie on one straight line: they span no sheet")
+    return origin, normal, deviation
+
+
+def plane_axes(normal):
+    """Two unit vectors (u, v) spanning the plane of ``normal``, with u x v = normal."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(helper, normal)
+    u /= np.linalg.norm(u)
+    return u, np.cross(normal, u)
+
+
+def rotate_about_axes(points, centers, axes, angles):
+    """Rotate each point about its own axis (Rodrigues' formula).
+
+    Parameters
+    ----------
+    points, centers, axes : (n, 3) float
+        Axes are unit vectors; the rotation is right-handed about each.
+    angles : (n,) float
+        Radians.
+    """
+    r = points - centers
+    cos, sin = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    along = np.einsum("ij,ij->i", axes, r)[:, None] * axes
+    return centers + r * cos + np.cross(axes, r) * sin + along * (1.0 - cos)
+
+
+def segments_intersect_2d(a, b, tol):
+    """Whether two 2-D polylines cross or come within ``tol`` of each other.
+
+    Parameters
+    ----------
+    a : (n, 2) float
+    b : (m, 2) float
+    tol : float
+
+    Returns
+    -------
+    bool
+    """
+    a0, a1 = a[:-1], a[1:]
+    b0, b1 = b[:-1], b[1:]
+    # Prune by bounding boxes in chunks, then test the survivors exactly.
+    amin, amax = np.minimum(a0, a1) - tol, np.maximum(a0, a1) + tol
+    bmin, bmax = np.minimum(b0, b1), np.maximum(b0, b1)
+    chunk = max(1, 2_000_000 // max(len(b0), 1))
+    for start in range(0, len(a0), chunk):
+        sl = slice(start, start + chunk)
+        overlap = np.all(amin[sl, None, :] <= bmax[None, :, :], axis=2) & np.all(
+            amax[sl, None, :] >= bmin[None, :, :], axis=2
+        )
+        ia, ib = np.nonzero(overlap)
+        if len(ia) == 0:
+            continue
+        ia = ia + start
+        if np.any(_segment_distance_2d(a0[ia], a1[ia], b0[ib], b1[ib]) <= tol):
+            return True
+    return False
+
+
+def _cross2(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _point_segment_distance_2d(p, s0, s1):
+    d = s1 - s0
+    len2 = np.einsum("ij,ij->i", d, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.nan_to_num(np.einsum("ij,ij->i", p - s0, d) / len2), 0.0, 1.0)
+    return np.linalg.norm(p - (s0 + t[:, None] * d), axis=1)
+
+
+def _segment_distance_2d(p0, p1, q0, q1):
+    """Distance between segment pairs; zero where they cross."""
+    r, s = p1 - p0, q1 - q0
+    denom = _cross2(r, s)
+    qp = q0 - p0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = _cross2(qp, s) / denom
+        u = _cross2(qp, r) / denom
+    crossing = (np.abs(denom) > 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    dist = np.minimum.reduce(
+        [
+            _point_segment_distance_2d(p0, q0, q1),
+            _point_segment_distance_2d(p1, q0, q1),
+            _point_segment_distance_2d(q0, p0, p1),
+            _point_segment_distance_2d(q1, p0, p1),
+        ]
+    )
+    return np.where(crossing, 0.0, dist)

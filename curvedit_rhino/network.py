@@ -1,0 +1,253 @@
+"""The particle network of CURVED.IT (paper, 3.3.2-3.3.3).
+
+A point matrix whose rows are the curves (edge1, fold, ..., edge2) divided into
+equal arc lengths, and whose columns are the division points. Springs join each
+point to its orthogonal and diagonal neighbours; their rest lengths are the
+distances in the flat drawing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import geometry
+from .errors import InputError
+from .tolerance import Tolerance
+
+#: Spring kinds, as stored in ``Network.edges_kind``.
+ROW, COLUMN, DIAGONAL, ANTIDIAGONAL = 0, 1, 2, 3
+KIND_NAMES = ("row", "column", "diagonal", "antidiagonal")
+
+
+@dataclass
+class Drawing:
+    """Curves checked and oriented, ready to divide.
+
+    Attributes
+    ----------
+    curves : list of (k_i, 3) float
+        Dense samples of each curve, in row order (edge1, folds..., edge2), each
+        running in the direction of the first fold curve.
+    reversed : list of bool
+        Which input curves were reversed to run that way.
+    origin, normal : (3,) float
+        The drawing's plane; the normal follows
+        :func:`geometry.plane_normal_convention`.
+    tolerance : Tolerance
+    """
+
+    curves: list
+    reversed: list
+    origin: np.ndarray
+    normal: np.ndarray
+    tolerance: Tolerance
+
+
+@dataclass
+class Network:
+    """A grid of particles joined by springs.
+
+    Attributes
+    ----------
+    vertices_xyz : (n, 3) float
+        Flat positions; point k is row ``k // columns``, column ``k % columns``.
+    grid_shape : (int, int)
+        (rows, columns): rows = number of curves, columns = divisions + 1.
+    edges_vertices : (m, 2) int
+        Every spring of the paper's network: rows, columns and both diagonals.
+    edges_kind : (m,) int
+        ROW, COLUMN, DIAGONAL or ANTIDIAGONAL.
+    edges_restlength : (m,) float
+        Flat lengths.
+    cells_vertices : (c, 4) int
+        Corners (i, j), (i, j+1), (i+1, j), (i+1, j+1) of each grid cell, cell
+        index = i * divisions + j.
+    fold_rows : tuple of int
+        Rows that are fold curves (all but the first and the last).
+    normal : (3,) float
+        The drawing's plane normal: a positive fold lifts towards it.
+    """
+
+    vertices_xyz: np.ndarray
+    grid_shape: tuple
+    edges_vertices: np.ndarray
+    edges_kind: np.ndarray
+    edges_restlength: np.ndarray
+    cells_vertices: np.ndarray
+    fold_rows: tuple
+    normal: np.ndarray
+    fold_curves: list = field(default_factory=list)
+
+    @property
+    def divisions(self) -> int:
+        return self.grid_shape[1] - 1
+
+    def index(self, row, column):
+        """Point index of (row, column)."""
+        return row * self.grid_shape[1] + column
+
+    def rows(self, positions=None):
+        """Positions as a (rows, columns, 3) array."""
+        positions = self.vertices_xyz if positions is None else positions
+        return positions.reshape(self.grid_shape[0], self.grid_shape[1], 3)
+
+    def strains(self, positions):
+        """Relative length error (D - d) / d of every spring, (m,) float."""
+        vec = positions[self.edges_vertices[:, 1]] - positions[self.edges_vertices[:, 0]]
+        return np.linalg.norm(vec, axis=1) / self.edges_restlength - 1.0
+
+
+def prepare_curves(curves, *, names=None, tolerance=None, absolute_tolerance=None):
+    """Check a curve sequence and orient it for the network.
+
+    Parameters
+    ----------
+    curves : sequence of (k_i, 3) float
+        Dense samples of edge1, fold curve(s), edge2, at least three curves.
+    names : sequence of str, optional
+        How to name each curve in an error message.
+    tolerance : Tolerance, optional
+        Default: from the points' size and ``absolute_tolerance``.
+
+    Returns
+    -------
+    Drawing
+
+    Raises
+    ------
+    InputError
+        A curve that is closed, of zero length, or out of the drawing's plane;
+        curves that cross or touch; a fold curve not between its neighbours.
+    """
+    if len(curves) < 3:
+        raise InputError(f"need at least three curves (edge, fold, edge), got {len(curves)}")
+    names = list(names) if names is not None else _default_names(len(curves))
+    arrays = []
+    for name, points in zip(names, curves):
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
+            raise InputError(f"{name}: expected a (k, 3) array of at least 2 points, got shape {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise InputError(f"{name}: has coordinates that are not finite")
+        arrays.append(points)
+    if tolerance is None:
+        tolerance = Tolerance.of_points(np.concatenate(arrays), absolute=absolute_tolerance)
+    tol = tolerance.length
+    cleaned = []
+    for name, points in zip(names, arrays):
+        points = geometry.drop_repeated_points(points, tol)
+        length = geometry.arc_lengths(points)[-1] if len(points) > 1 else 0.0
+        if len(points) < 2 or length <= tol:
+            raise InputError(f"{name}: has zero length")
+        if np.linalg.norm(points[-1] - points[0]) <= max(tol, 1e-9 * length):
+            raise InputError(f"{name}: is closed; curved folding needs open curves")
+        cleaned.append(points)
+
+    origin, normal, deviation = geometry.fit_plane(np.concatenate(cleaned))
+    if deviation > tolerance.planarity:
+        worst = max(range(len(cleaned)), key=lambda i: np.abs((cleaned[i] - origin) @ normal).max())
+        own = _own_plane_deviation(cleaned[worst])
+        what = "is not planar" if own > tolerance.planarity else "is not in the plane of the other curves"
+        raise InputError(
+            f"{names[worst]}: {what} (off the plane by {deviation:.3g}, tolerance {tolerance.planarity:.3g})"
+        )
+
+    # Orient every curve like the first fold curve, so the grid never twists.
+    reference = cleaned[1]
+    flipped = []
+    for i, points in enumerate(cleaned):
+        same = np.linalg.norm(points[0] - reference[0]) + np.linalg.norm(points[-1] - reference[-1])
+        opposite = np.linalg.norm(points[-1] - reference[0]) + np.linalg.norm(points[0] - reference[-1])
+        flip = i != 1 and opposite < same
+        cleaned[i] = points[::-1].copy() if flip else points
+        flipped.append(flip)
+
+    u, v = geometry.plane_axes(normal)
+    flat2d = [np.column_stack([(p - origin) @ u, (p - origin) @ v]) for p in cleaned]
+    for i in range(len(flat2d)):
+        for j in range(i + 1, len(flat2d)):
+            if geometry.segments_intersect_2d(flat2d[i], flat2d[j], tol):
+                raise InputError(f"{names[i]} and {names[j]}: the curves cross or touch")
+    for f in range(1, len(cleaned) - 1):
+        below = _side_of(cleaned[f], cleaned[f - 1], normal)
+        above = _side_of(cleaned[f], cleaned[f + 1], normal)
+        if below == 0 or above == 0 or below == above:
+            raise InputError(
+                f"{names[f]}: the fold curve does not lie between {names[f - 1]} and {names[f + 1]}"
+            )
+    return Drawing(curves=cleaned, reversed=flipped, origin=origin, normal=normal, tolerance=tolerance)
+
+
+def _default_names(count):
+    if count == 3:
+        return ["edge1", "fold", "edge2"]
+    return ["edge1"] + [f"fold{i}" for i in range(1, count - 1)] + ["edge2"]
+
+
+def _own_plane_deviation(points):
+    try:
+        return geometry.fit_plane(points)[2]
+    except InputError:
+        return 0.0  # a straight curve lies in every plane through it
+
+
+def _side_of(fold, curve, normal):
+    """+1 or -1: the side of ``fold`` all of ``curve`` is on; 0 if it is on both."""
+    foot, tangent, _ = geometry.closest_points_on_polyline(fold, curve)
+    side = np.einsum("ij,ij->i", np.cross(tangent, curve - foot), np.broadcast_to(normal, curve.shape))
+    if np.all(side > 0):
+        return 1
+    if np.all(side < 0):
+        return -1
+    return 0
+
+
+def build_network(drawing, divisions):
+    """Divide the curves and join the points with springs (paper, 3.3.2-3.3.3).
+
+    Parameters
+    ----------
+    drawing : Drawing
+    divisions : int
+        Segments per curve, >= 1.
+
+    Returns
+    -------
+    Network
+    """
+    rows = len(drawing.curves)
+    columns = divisions + 1
+    vertices = np.concatenate([geometry.divide_polyline(c, divisions) for c in drawing.curves])
+    index = np.arange(rows * columns).reshape(rows, columns)
+    pairs, kinds = [], []
+    pairs.append(np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()]))
+    kinds.append(np.full(rows * divisions, ROW))
+    pairs.append(np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()]))
+    kinds.append(np.full((rows - 1) * columns, COLUMN))
+    pairs.append(np.column_stack([index[:-1, :-1].ravel(), index[1:, 1:].ravel()]))
+    kinds.append(np.full((rows - 1) * divisions, DIAGONAL))
+    pairs.append(np.column_stack([index[:-1, 1:].ravel(), index[1:, :-1].ravel()]))
+    kinds.append(np.full((rows - 1) * divisions, ANTIDIAGONAL))
+    edges = np.concatenate(pairs).astype(np.int64)
+    rest = np.linalg.norm(vertices[edges[:, 1]] - vertices[edges[:, 0]], axis=1)
+    if np.any(rest <= drawing.tolerance.length):
+        k = int(np.argmin(rest))
+        raise InputError(
+            f"division count {divisions}: springs of zero length between points "
+            f"{tuple(divmod(int(edges[k, 0]), columns))} and {tuple(divmod(int(edges[k, 1]), columns))}"
+        )
+    cells = np.column_stack(
+        [index[:-1, :-1].ravel(), index[:-1, 1:].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel()]
+    )
+    return Network(
+        vertices_xyz=vertices,
+        grid_shape=(rows, columns),
+        edges_vertices=edges,
+        edges_kind=np.concatenate(kinds),
+        edges_restlength=rest,
+        cells_vertices=cells,
+        fold_rows=tuple(range(1, rows - 1)),
+        normal=drawing.normal,
+        fold_curves=[drawing.curves[f] for f in range(1, rows - 1)],
+    )

@@ -1,0 +1,67 @@
+"""The paper's relaxation (CURVED.IT, 3.3.5-3.3.6): the reference solver.
+
+Each spring measures its length defect D - d; every particle moves by the
+damping factor times the sum of half the defects of its springs, along each
+spring. Both ends share the correction, so each spring alone would be
+restored in one step with damping 1.
+
+Stability: the step is gradient descent on E = 1/2 sum (D - d)^2 with step
+damping / 2, and the Hessian of E near a solution has eigenvalues up to
+2 * (largest particle degree). It is stable for damping < 2 / degree; the
+default, 1 / degree, is half that bound (0.125 for the paper's grid, where a
+fold particle has 8 springs). With 0.5 it is not stable: started next to a
+solution, it drifts away.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import CONVERGED, Monitor
+
+
+def stable_damping(network):
+    """Half the largest stable damping factor of this network."""
+    degree = np.bincount(network.edges_vertices.ravel(), minlength=len(network.vertices_xyz))
+    return 1.0 / float(degree.max())
+
+
+def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, record_every=1):
+    """Relax by moving each particle along its springs' length defects.
+
+    Parameters
+    ----------
+    problem : FoldProblem
+    tol_strain : float
+        Stop when the largest |D - d| / d is below this.
+    max_iterations, max_seconds : caps.
+    damping : float, optional
+        Fraction of the defect moved per iteration; default :func:`stable_damping`.
+
+    Returns
+    -------
+    SolveResult
+    """
+    network = problem.network
+    damping = stable_damping(network) if damping is None else float(damping)
+    edges = network.edges_vertices
+    rest = network.edges_restlength
+    moving = None if problem.fixed is None else ~problem.fixed
+    x = problem.start.copy()
+    monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
+                      max_seconds=max_seconds, record_every=record_every)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        while True:
+            reason = monitor.check(x)
+            if reason is not None:
+                break
+            vec = x[edges[:, 1]] - x[edges[:, 0]]
+            length = np.linalg.norm(vec, axis=1)
+            # Half the defect to each end, along the spring.
+            half = (0.5 * (length - rest) / length)[:, None] * vec
+            move = np.zeros_like(x)
+            np.add.at(move, edges[:, 0], half)
+            np.add.at(move, edges[:, 1], -half)
+            if moving is not None:
+                move[~moving] = 0.0
+            x += damping * move
+    return monitor.result(x, reason, damping=damping, converged=reason == CONVERGED)
