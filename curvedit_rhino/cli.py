@@ -1,0 +1,206 @@
+"""The ``curvedit`` command line.
+
+Exit codes: 0 done; 1 cancelled or an internal error; 2 bad input (file,
+object, value or option); 3 a relaxation that did not converge (nothing
+written unless ``--keep-unconverged``); for ``batch``, 1 when any setup failed.
+
+Heavy modules (rhino3dm, scipy, matplotlib) are imported inside the command
+that needs them, so ``--help`` stays fast.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import CurveditError, InputError, NotConvergedError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"curvedit: error: {message}\n")
+
+
+def _add_selection(p):
+    p.add_argument("--edge1", metavar="SEL", help="edge curve (curve1): object name, id, or #k (k-th curve)")
+    p.add_argument("--fold", metavar="SEL", help="fold curve (curve2)")
+    p.add_argument("--edge2", metavar="SEL", help="edge curve (curve3)")
+    p.add_argument("--divisions", metavar="N", help="division count (default 20)")
+    p.add_argument("--angle", metavar="DEG", help="fold angle in degrees, -180 to 180 (default 60)")
+
+
+def _add_solver(p, many=False):
+    from .solvers import SOLVERS
+
+    if not many:
+        p.add_argument("--solver", default="newton", choices=SOLVERS, help="relaxation solver (default newton)")
+    p.add_argument("--tol", metavar="X", help="max relative strain to reach (default: newton 1e-9, paper and dr 1e-4)")
+    p.add_argument("--max-seconds", metavar="S", help="time cap of the relaxation (default 60)")
+
+
+def build_parser():
+    parser = _Parser(prog="curvedit", description="CURVED.IT curved folding for Rhino .3dm files, headless.")
+    parser.add_argument("--version", action="version", version=f"curvedit {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    fold = sub.add_parser(
+        "fold",
+        help="fold a sheet along a curve and write the folded polylines",
+        description=(
+            "Asks the paper's prompts (edge curve, fold curve, edge curve, division count, fold angle) "
+            "or takes them as flags, folds, and writes rows and columns of the folded network on the "
+            "layer CURVED.IT. Answers piped on stdin are read one per line."
+        ),
+    )
+    fold.add_argument("input", metavar="INPUT.3dm")
+    fold.add_argument("-o", "--output", metavar="OUTPUT.3dm", help="where to write (default INPUT.folded.3dm)")
+    fold.add_argument("--in-place", action="store_true", help="write into INPUT.3dm, keeping INPUT.3dm.bak")
+    _add_selection(fold)
+    _add_solver(fold)
+    fold.add_argument("--emit", metavar="LIST", help="what to write: rows,columns,diagonals (default rows,columns)")
+    fold.add_argument("--keep-unconverged", action="store_true",
+                      help="write an unconverged result anyway, flagged in its user text")
+    fold.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+    report = sub.add_parser(
+        "report",
+        help="run several solvers on one drawing and write error against run time",
+        description="Writes error_vs_time.csv, error_vs_time.png (needs matplotlib) and report.md to DIR.",
+    )
+    report.add_argument("input", metavar="INPUT.3dm")
+    _add_selection(report)
+    report.add_argument("--solvers", default="paper,dr,newton", help="comma-separated (default paper,dr,newton)")
+    report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
+    report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
+    return parser
+
+
+def _positive_float(text, what):
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{what} {text!r}: not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise InputError(f"{what} {text}: must be a positive finite number")
+    return value
+
+
+def _open_inputs(args, stdin=None, stderr=None):
+    """Open the document and run the prompt sequence; returns (document, inputs)."""
+    from .commands.fold import ask_inputs
+    from .prompts import HeadlessPrompt
+    from .rhino_io import Document
+
+    document = Document(args.input)
+    preset = {"edge1": args.edge1, "fold": args.fold, "edge2": args.edge2,
+              "divisions": args.divisions, "angle": args.angle}
+    if document.curve_count() < 3:
+        raise InputError(f"{args.input}: has {document.curve_count()} curves; a fold needs three")
+    prompt = HeadlessPrompt(document.find, preset, stdin=stdin, stderr=stderr)
+    return document, ask_inputs(prompt)
+
+
+def cmd_fold(args, stdout, stderr, stdin=None):
+    from .commands.fold import output_polylines, parse_emit, run_fold, summary, user_text
+
+    emit = parse_emit(args.emit)
+    tol = _positive_float(args.tol, "--tol")
+    max_seconds = _positive_float(args.max_seconds, "--max-seconds")
+    source = Path(args.input)
+    if args.in_place:
+        output = source
+    else:
+        output = Path(args.output) if args.output else source.with_name(source.stem + ".folded.3dm")
+        if output.exists() and source.exists() and os.path.samefile(output, source):
+            raise InputError(f"{output}: is the input file; use --in-place to write into it")
+    if output.parent and not output.parent.exists():
+        raise InputError(f"{output}: the folder {output.parent} does not exist")
+
+    document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
+    run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
+                   absolute_tolerance=document.absolute_tolerance)
+    for warning in run.warnings:
+        stderr.write(f"curvedit: warning: {warning}\n")
+    if not run.converged and not args.keep_unconverged:
+        raise NotConvergedError(f"{run.result.solve.message}; nothing written (--keep-unconverged writes it, flagged)")
+
+    layer_index, run_name = document.run_layer()
+    written = []
+    for role, index, points in output_polylines(run, emit):
+        text = user_text(run, role, index, run_name)
+        written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {index}", text))
+    if args.in_place:
+        shutil.copy2(source, source.with_name(source.name + ".bak"))
+    document.save(output)
+
+    info = summary(run)
+    if args.json:
+        info.update(input=str(source), output=str(output), layer=f"CURVED.IT::{run_name}",
+                    objects_written=len(written), warnings=run.warnings)
+        stdout.write(json.dumps(info, indent=2) + "\n")
+    else:
+        c = info["crease_angle"]
+        stderr.write(
+            f"curvedit: wrote {len(written)} curves to {output} (layer CURVED.IT::{run_name}); "
+            f"{info['stop_reason']} in {info['iterations']} iterations, {info['seconds']:.3g} s, "
+            f"max strain {info['max_strain']:.2e}; crease angle {c['min']:.4g} / {c['mean']:.4g} / {c['max']:.4g} "
+            "degrees (min / mean / max)\n"
+        )
+    return EXIT_OK if run.converged else EXIT_NOT_CONVERGED
+
+
+def cmd_report(args, stdout, stderr, stdin=None):
+    from .report import write_report
+
+    max_seconds = _positive_float(args.max_seconds, "--max-seconds")
+    document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
+    paths = write_report(inputs, solvers=args.solvers, out_dir=Path(args.out), max_seconds=max_seconds,
+                         absolute_tolerance=document.absolute_tolerance, log=stderr)
+    for path in paths:
+        stdout.write(f"{path}\n")
+    return EXIT_OK
+
+
+COMMANDS = {"fold": cmd_fold, "report": cmd_report}
+
+
+def main(argv=None, stdout=None, stderr=None, stdin=None):
+    """Run the command line; returns the exit code."""
+    stdout = sys.stdout if stdout is None else stdout
+    stderr = sys.stderr if stderr is None else stderr
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return COMMANDS[args.command](args, stdout, stderr, stdin=stdin)
+    except CurveditError as error:
+        kind = "not converged" if isinstance(error, NotConvergedError) else "error"
+        stderr.write(f"curvedit: {kind}: {error}\n")
+        return error.exit_code
+    except KeyboardInterrupt:
+        stderr.write("curvedit: cancelled\n")
+        return EXIT_FAILED
+    except MemoryError:
+        stderr.write("curvedit: error: out of memory; use fewer divisions\n")
+        return EXIT_BAD_INPUT
+    except Exception as error:  # one line, never a traceback, unless asked for
+        if os.environ.get("CURVEDIT_DEBUG"):
+            raise
+        stderr.write(f"curvedit: internal error: {type(error).__name__}: {error} (CURVEDIT_DEBUG=1 shows the traceback)\n")
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

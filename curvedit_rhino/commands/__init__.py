@@ -1,0 +1,1 @@
+"""Commands: the code the command line, the batch runner and the Rhino button share."""

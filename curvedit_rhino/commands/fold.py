@@ -1,0 +1,194 @@
+"""The fold command (paper, 3.4): prompts, fold, and what to write back.
+
+The prompt sequence is the paper's: edge curve (curve1), fold curve (curve2),
+edge curve (curve3), division count, fold angle. This module asks a prompt
+object for them, runs the core, and describes the polylines and user text to
+write; the .3dm adapter (command line) or rhinoscriptsyntax (the Rhino button)
+adds them to the document.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import __version__
+from ..api import fold_polylines
+from ..errors import InputError
+from ..solvers import DEFAULT_SOLVER, DEFAULT_TOLERANCE
+
+CURVE_PROMPTS = (
+    ("edge1", "Select edge curve (curve1)"),
+    ("fold", "Select fold curve (curve2)"),
+    ("edge2", "Select edge curve (curve3)"),
+)
+DIVISIONS_PROMPT = "Division count"
+ANGLE_PROMPT = "Fold angle in degrees"
+DEFAULT_DIVISIONS = 20
+DEFAULT_ANGLE = 60.0
+#: A crease whose mean angle is further than this from the request is reported.
+ANGLE_WARNING_FRACTION = 0.25
+EMIT_CHOICES = ("rows", "columns", "diagonals")
+DEFAULT_EMIT = ("rows", "columns")
+
+
+def max_divisions(rows=3):
+    """Largest division count memory allows: about 4 KB per particle, a safe margin."""
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        memory = 8 * 2**30
+    return int(max(1000, min(10_000_000, memory // (4096 * rows))))
+
+
+@dataclass
+class FoldInputs:
+    curves: list
+    divisions: int
+    angle: float
+
+
+@dataclass
+class FoldRun:
+    """One fold: its inputs, the core's result, and what the user must be told."""
+
+    inputs: FoldInputs
+    solver: str
+    tol: float
+    result: object
+    warnings: list = field(default_factory=list)
+
+    @property
+    def converged(self):
+        return self.result.converged
+
+
+def ask_inputs(prompt, maximum_divisions=None):
+    """The paper's prompt sequence; returns FoldInputs.
+
+    Raises
+    ------
+    InputError
+        A bad answer (from a flag or a pipe), or one curve picked twice.
+    CancelledError
+        The user cancelled.
+    """
+    curves = []
+    for key, message in CURVE_PROMPTS:
+        curve = prompt.get_curve(key, message)
+        for other_key, other in zip((k for k, _ in CURVE_PROMPTS), curves):
+            if other.id == curve.id:
+                raise InputError(f"{curve.label}: picked as both {other_key} and {key}; pick three different curves")
+        curves.append(curve)
+    maximum = max_divisions() if maximum_divisions is None else maximum_divisions
+    divisions = prompt.get_integer("divisions", DIVISIONS_PROMPT, DEFAULT_DIVISIONS, 1, maximum)
+    angle = prompt.get_real("angle", ANGLE_PROMPT, DEFAULT_ANGLE, -180.0, 180.0)
+    return FoldInputs(curves=curves, divisions=divisions, angle=angle)
+
+
+def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absolute_tolerance=None):
+    """Fold the picked curves; returns FoldRun with warnings for the user."""
+    tol = DEFAULT_TOLERANCE[solver] if tol is None else float(tol)
+    result = fold_polylines(
+        [c.points for c in inputs.curves],
+        divisions=inputs.divisions,
+        angle=inputs.angle,
+        solver=solver,
+        tol=tol,
+        max_seconds=max_seconds,
+        absolute_tolerance=absolute_tolerance,
+        names=[c.label for c in inputs.curves],
+    )
+    run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result)
+    mean = result.crease_angle[1]
+    if inputs.angle != 0 and abs(mean - inputs.angle) > ANGLE_WARNING_FRACTION * abs(inputs.angle):
+        run.warnings.append(
+            f"the fold did not hold: requested {inputs.angle:g} degrees, the relaxed crease reached "
+            f"{mean:.3g} degrees on average (min {result.crease_angle[0]:.3g}, max {result.crease_angle[2]:.3g})"
+        )
+    return run
+
+
+def summary(run):
+    """The run's parameters and results, as plain values (JSON, user text)."""
+    r = run.result
+    low, mean, high = r.crease_angle
+    return {
+        "edge1": run.inputs.curves[0].id,
+        "fold": run.inputs.curves[1].id,
+        "edge2": run.inputs.curves[2].id,
+        "divisions": run.inputs.divisions,
+        "angle": run.inputs.angle,
+        "solver": run.solver,
+        "tolerance": run.tol,
+        "converged": bool(r.converged),
+        "stop_reason": r.stop_reason,
+        "iterations": int(r.iterations),
+        "seconds": float(r.seconds),
+        "max_strain": float(r.max_strain),
+        "rms_strain": float(r.rms_strain),
+        "crease_angle": {"min": low, "mean": mean, "max": high},
+    }
+
+
+def user_text(run, role, index, run_name):
+    """User text of a written object: its place in the network and the run's figures."""
+    s = summary(run)
+    return {
+        "curvedit.role": role,
+        "curvedit.index": str(index),
+        "curvedit.run": run_name,
+        "curvedit.version": __version__,
+        "curvedit.divisions": str(s["divisions"]),
+        "curvedit.angle": f"{s['angle']:g}",
+        "curvedit.solver": s["solver"],
+        "curvedit.tolerance": f"{s['tolerance']:g}",
+        "curvedit.max_strain": f"{s['max_strain']:.6g}",
+        "curvedit.rms_strain": f"{s['rms_strain']:.6g}",
+        "curvedit.converged": "true" if s["converged"] else "false",
+        "curvedit.stop_reason": s["stop_reason"],
+        "curvedit.iterations": str(s["iterations"]),
+        "curvedit.crease_angle_min": f"{s['crease_angle']['min']:.6g}",
+        "curvedit.crease_angle_mean": f"{s['crease_angle']['mean']:.6g}",
+        "curvedit.crease_angle_max": f"{s['crease_angle']['max']:.6g}",
+        "curvedit.source_edge1": s["edge1"],
+        "curvedit.source_fold": s["fold"],
+        "curvedit.source_edge2": s["edge2"],
+    }
+
+
+def parse_emit(text):
+    """``rows,columns,diagonals`` -> tuple of names; InputError names a bad one."""
+    if text is None:
+        return DEFAULT_EMIT
+    items = tuple(item.strip() for item in str(text).split(",") if item.strip())
+    for item in items:
+        if item not in EMIT_CHOICES:
+            raise InputError(f"--emit {item!r}: choose from {', '.join(EMIT_CHOICES)}")
+    if not items:
+        raise InputError("--emit: name at least one of " + ", ".join(EMIT_CHOICES))
+    return items
+
+
+def output_polylines(run, emit=DEFAULT_EMIT):
+    """(role, index, points) of every polyline to write.
+
+    Rows run along the curves (row 0 on edge1's side, divisions + 1 vertices);
+    columns run across; diagonals are the two-point springs of both diagonals.
+    """
+    result = run.result
+    grid = result.network.rows(result.positions)
+    out = []
+    if "rows" in emit:
+        out += [("row", i, grid[i]) for i in range(grid.shape[0])]
+    if "columns" in emit:
+        out += [("column", j, grid[:, j]) for j in range(grid.shape[1])]
+    if "diagonals" in emit:
+        from ..network import ANTIDIAGONAL, DIAGONAL
+
+        edges = result.network.edges_vertices
+        kinds = result.network.edges_kind
+        diagonal = np.nonzero((kinds == DIAGONAL) | (kinds == ANTIDIAGONAL))[0]
+        out += [("diagonal", k, result.positions[edges[e]]) for k, e in enumerate(diagonal)]
+    return out

@@ -1,0 +1,123 @@
+"""Prompt objects: how a command asks for its inputs.
+
+The command code asks a prompt for a curve, an integer and a real, the way
+rhinoscriptsyntax's ``GetObject``, ``GetInteger`` and ``GetReal`` do, and never
+knows whether the answer came from a flag, a terminal, a pipe or Rhino:
+
+- an answer given as a flag is used as it is, with no prompt shown;
+- at a terminal the prompt goes to stderr, a bad answer is asked again, and
+  end of input (Ctrl-D) cancels;
+- answers piped on stdin are read one line per prompt (an empty line, or the
+  end of the input, takes the default); a bad answer ends the run with exit code 2, as a scripted Rhino
+  macro is cancelled.
+
+The Rhino prompt lives in ``toolbar/`` and has the same three methods.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+from .errors import CancelledError, InputError
+
+
+class Prompt:
+    """Interface of a prompt. Each method returns the answer or raises CancelledError."""
+
+    def get_curve(self, key, message):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def get_integer(self, key, message, default, minimum, maximum):  # pragma: no cover
+        raise NotImplementedError
+
+    def get_real(self, key, message, default, minimum, maximum):  # pragma: no cover
+        raise NotImplementedError
+
+
+def parse_integer(text, what, minimum, maximum):
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise InputError(f"{what} {text.strip()!r}: not a whole number") from None
+    if not minimum <= value <= maximum:
+        raise InputError(f"{what} {value}: must be from {minimum} to {maximum}")
+    return value
+
+
+def parse_real(text, what, minimum, maximum):
+    try:
+        value = float(text.strip())
+    except ValueError:
+        raise InputError(f"{what} {text.strip()!r}: not a number") from None
+    if not math.isfinite(value):
+        raise InputError(f"{what} {text.strip()}: not a finite number")
+    if not minimum <= value <= maximum:
+        raise InputError(f"{what} {value:g}: must be from {minimum:g} to {maximum:g}")
+    return value
+
+
+class HeadlessPrompt(Prompt):
+    """Answers from flags, then from a terminal or from piped lines.
+
+    Parameters
+    ----------
+    resolve_curve : callable(str) -> object
+        Turns a curve answer (name, id, ``#k``) into a curve, or raises InputError.
+    preset : dict
+        Answers given as flags, by key (``edge1``, ``fold``, ``edge2``,
+        ``divisions``, ``angle``); values are strings or numbers.
+    stdin, stderr : file objects
+    interactive : bool, optional
+        Ask again on a bad answer. Default: whether stdin is a terminal.
+    """
+
+    def __init__(self, resolve_curve, preset=None, stdin=None, stderr=None, interactive=None):
+        self.resolve_curve = resolve_curve
+        self.preset = {k: v for k, v in (preset or {}).items() if v is not None}
+        self.stdin = sys.stdin if stdin is None else stdin
+        self.stderr = sys.stderr if stderr is None else stderr
+        if interactive is None:
+            isatty = getattr(self.stdin, "isatty", None)
+            interactive = bool(isatty and isatty())
+        self.interactive = interactive
+        self.transcript = []
+
+    def _ask(self, key, message, parse, default=None):
+        if key in self.preset:
+            return parse(str(self.preset[key]))
+        shown = f"{message} <{default}>: " if default is not None else f"{message}: "
+        while True:
+            self.stderr.write(shown)
+            self.stderr.flush()
+            line = self.stdin.readline()
+            if not line and self.interactive:
+                self.stderr.write("\n")
+                raise CancelledError("cancelled")
+            if not line and default is None:
+                self.stderr.write("\n")
+                raise InputError(f"no answer for '{message}': the input ended")
+            text = line.rstrip("\r\n")
+            if not self.interactive:
+                self.stderr.write(text + "\n")  # echo, so a piped run reads like a session
+            if not text.strip() and default is not None:
+                text = str(default)
+            try:
+                value = parse(text)
+            except InputError as error:
+                if not self.interactive:
+                    raise
+                self.stderr.write(f"  {error}\n")
+                continue
+            self.transcript.append((message, text))
+            return value
+
+    def get_curve(self, key, message):
+        return self._ask(key, message, self.resolve_curve)
+
+    def get_integer(self, key, message, default, minimum, maximum):
+        return self._ask(key, message, lambda t: parse_integer(t, message.split(" <")[0].lower(), minimum, maximum),
+                         default)
+
+    def get_real(self, key, message, default, minimum, maximum):
+        what = message.lower()
+        return self._ask(key, message, lambda t: parse_real(t, what, minimum, maximum), default)

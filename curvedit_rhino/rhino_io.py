@@ -1,0 +1,291 @@
+"""The one adapter that talks to rhino3dm: curves in as arrays, polylines out.
+
+Every rhino3dm call of the package is here. Its failures (``File3dm.Read``
+returning None, a curve without a usable domain) become :class:`InputError`
+at this boundary, with the object named.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CurveditError, InputError
+from .tolerance import Tolerance
+
+try:
+    import rhino3dm
+except ImportError as exc:  # pragma: no cover - rhino3dm is a dependency
+    raise CurveditError("rhino3dm is not installed: pip install rhino3dm") from exc
+
+#: Most samples taken of one curve while refining.
+MAX_SAMPLES = 2_000_000
+
+LAYER_NAME = "CURVED.IT"
+
+
+@dataclass
+class CurveObject:
+    """A curve of the document, sampled.
+
+    Attributes
+    ----------
+    id : str
+    name : str
+    number : int
+        Position among the document's curves, counting from 1 (``#k``).
+    points : (k, 3) float
+        Dense samples, in the curve's own direction.
+    """
+
+    id: str
+    name: str
+    number: int
+    points: np.ndarray
+    user_text: dict
+
+    @property
+    def label(self) -> str:
+        name = f" '{self.name}'" if self.name else ""
+        return f"curve #{self.number}{name} ({self.id})"
+
+
+class Document:
+    """A .3dm file opened through rhino3dm.
+
+    Parameters
+    ----------
+    path : str or Path
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise InputError(f"{self.path}: no such file")
+        if not self.path.is_file():
+            raise InputError(f"{self.path}: not a file")
+        try:
+            with open(self.path, "rb") as handle:
+                head = handle.read(32)
+        except OSError as exc:
+            raise InputError(f"{self.path}: cannot be read ({exc.strerror})") from None
+        if not head.startswith(b"3D Geometry File Format"):
+            raise InputError(f"{self.path}: not a Rhino .3dm file")
+        model = rhino3dm.File3dm.Read(str(self.path))
+        if model is None:
+            raise InputError(f"{self.path}: the .3dm file is damaged or truncated and cannot be read")
+        self.model = model
+        self._samples = {}
+
+    # -- what is in it -------------------------------------------------
+    @property
+    def absolute_tolerance(self):
+        value = float(self.model.Settings.ModelAbsoluteTolerance)
+        return value if np.isfinite(value) and value > 0 else None
+
+    @property
+    def unit_system(self) -> str:
+        return self.model.Settings.ModelUnitSystem.name
+
+    def objects(self):
+        """(number, object) of every object, in file order; number counts curves only."""
+        number = 0
+        for obj in self.model.Objects:
+            if isinstance(obj.Geometry, rhino3dm.Curve):
+                number += 1
+                yield number, obj
+            else:
+                yield None, obj
+
+    def curve_count(self) -> int:
+        return sum(1 for number, _ in self.objects() if number is not None)
+
+    def find(self, answer):
+        """Resolve a curve answer: ``#k``, an object id, or an object name.
+
+        Raises
+        ------
+        InputError
+            Nothing matches, several curves share the name, or the object is
+            not a curve.
+        """
+        answer = answer.strip()
+        if not answer:
+            raise InputError("empty curve selection")
+        entries = list(self.objects())
+        if answer.startswith("#"):
+            try:
+                k = int(answer[1:])
+            except ValueError:
+                raise InputError(f"curve {answer!r}: '#k' needs a whole number k") from None
+            count = self.curve_count()
+            for number, obj in entries:
+                if number == k:
+                    return self._curve(number, obj)
+            raise InputError(f"curve {answer!r}: the file has {count} curves, numbered #1 to #{count}")
+        try:
+            wanted = uuid.UUID(answer)
+        except ValueError:
+            wanted = None
+        if wanted is not None:
+            for number, obj in entries:
+                if obj.Attributes.Id == wanted:
+                    if number is None:
+                        raise InputError(f"object {answer}: is a {_kind(obj)}, not a curve")
+                    return self._curve(number, obj)
+        named = [(number, obj) for number, obj in entries if obj.Attributes.Name == answer]
+        curves = [(number, obj) for number, obj in named if number is not None]
+        if len(curves) == 1:
+            return self._curve(*curves[0])
+        if len(curves) > 1:
+            listed = ", ".join(f"#{number} ({obj.Attributes.Id})" for number, obj in curves)
+            raise InputError(f"curve name {answer!r}: matches {len(curves)} curves: {listed}")
+        if named:
+            raise InputError(f"object {answer!r}: is a {_kind(named[0][1])}, not a curve")
+        names = sorted({obj.Attributes.Name for n, obj in entries if n is not None and obj.Attributes.Name})
+        hint = f"; named curves: {', '.join(names)}" if names else ""
+        raise InputError(f"curve {answer!r}: no curve has that name or id{hint}")
+
+    def _curve(self, number, obj):
+        key = str(obj.Attributes.Id)
+        if key not in self._samples:
+            label = f"curve #{number}" + (f" '{obj.Attributes.Name}'" if obj.Attributes.Name else "")
+            self._samples[key] = sample_curve(obj.Geometry, self.tolerance_for(obj.Geometry), label)
+        return CurveObject(
+            id=key,
+            name=obj.Attributes.Name or "",
+            number=number,
+            points=self._samples[key],
+            user_text=dict(obj.Attributes.GetUserStrings()),
+        )
+
+    def tolerance_for(self, curve):
+        box = curve.GetBoundingBox()
+        diagonal = np.linalg.norm(
+            [box.Max.X - box.Min.X, box.Max.Y - box.Min.Y, box.Max.Z - box.Min.Z]
+        )
+        return Tolerance(size=float(diagonal) if diagonal > 0 else 1.0, absolute=self.absolute_tolerance)
+
+    # -- writing -------------------------------------------------------
+    def run_layer(self, prefix="run"):
+        """Index of a new sublayer ``CURVED.IT::run N`` (N one past the last)."""
+        layers = self.model.Layers
+        parent = next((layer for layer in layers if layer.Name == LAYER_NAME and _is_root(layer)), None)
+        if parent is None:
+            parent_index = layers.AddLayer(LAYER_NAME, (230, 120, 40, 255))
+            parent = layers[parent_index]
+        taken = {layer.Name for layer in layers if layer.ParentLayerId == parent.Id}
+        n = 1
+        while f"{prefix} {n}" in taken:
+            n += 1
+        child = rhino3dm.Layer()
+        child.Name = f"{prefix} {n}"
+        child.ParentLayerId = parent.Id
+        child.Color = parent.Color
+        return layers.Add(child), child.Name
+
+    def add_polyline(self, points, layer_index, name, user_text):
+        """Add a polyline curve; returns its id (str)."""
+        attributes = rhino3dm.ObjectAttributes()
+        attributes.LayerIndex = layer_index
+        attributes.Name = name
+        for key, value in user_text.items():
+            attributes.SetUserString(key, str(value))
+        pts = [rhino3dm.Point3d(float(x), float(y), float(z)) for x, y, z in points]
+        return str(self.model.Objects.AddPolyline(pts, attributes))
+
+    def save(self, path):
+        """Write the document atomically: a temporary file, then a rename."""
+        path = Path(path)
+        directory = path.parent if str(path.parent) else Path(".")
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        os.close(fd)
+        try:
+            if not self.model.Write(tmp, 0):
+                raise CurveditError(f"{path}: rhino3dm could not write the file")
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+
+
+def _is_root(layer):
+    return layer.ParentLayerId == uuid.UUID(int=0)
+
+
+def _kind(obj):
+    return type(obj.Geometry).__name__
+
+
+def sample_curve(curve, tolerance, label="curve"):
+    """Dense points of a rhino3dm curve, within ``tolerance.sampling`` of it.
+
+    Every curve type rhino3dm reads: PolylineCurve and LineCurve give their
+    vertices; PolyCurve its segments in turn; NURBS and arcs are sampled span
+    by span (so kinks at knots are vertices) and refined until the midpoint of
+    every chord lies within the sampling tolerance of the curve.
+
+    Returns
+    -------
+    (k, 3) float
+    """
+    if isinstance(curve, rhino3dm.PolyCurve):
+        if curve.SegmentCount == 0:
+            raise InputError(f"{label}: an empty PolyCurve")
+        if curve.HasGap:
+            raise InputError(f"{label}: is a PolyCurve with gaps between its segments")
+        parts = [sample_curve(curve.SegmentCurve(i), tolerance, label) for i in range(curve.SegmentCount)]
+        return np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
+    if isinstance(curve, rhino3dm.PolylineCurve):
+        return np.array([_xyz(curve.Point(i)) for i in range(curve.PointCount)])
+    if isinstance(curve, rhino3dm.LineCurve):
+        return np.array([_xyz(curve.PointAtStart), _xyz(curve.PointAtEnd)])
+    if not curve.IsValid:
+        raise InputError(f"{label}: is not a valid curve")
+    domain = curve.Domain
+    t0, t1 = float(domain.T0), float(domain.T1)
+    if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
+        raise InputError(f"{label}: has an empty parameter domain")
+    breaks = _span_breaks(curve, t0, t1)
+    per_span = 8
+    target = tolerance.sampling
+    while True:
+        params = np.concatenate(
+            [np.linspace(a, b, per_span, endpoint=False) for a, b in zip(breaks[:-1], breaks[1:])] + [[t1]]
+        )
+        points = np.array([_xyz(curve.PointAt(t)) for t in params])
+        middles = np.array([_xyz(curve.PointAt(t)) for t in 0.5 * (params[:-1] + params[1:])])
+        deviation = np.linalg.norm(middles - 0.5 * (points[:-1] + points[1:]), axis=1).max()
+        if deviation <= target or 2 * len(params) > MAX_SAMPLES:
+            # Keep the midpoints too: they are exact points of the curve.
+            dense = np.empty((2 * len(points) - 1, 3))
+            dense[0::2], dense[1::2] = points, middles
+            if not np.all(np.isfinite(dense)):
+                raise InputError(f"{label}: evaluates to points that are not finite")
+            return dense
+        # Chord error falls as h^2: jump to the spacing the target needs.
+        factor = int(np.clip(np.ceil(np.sqrt(deviation / target)), 2, 64))
+        per_span *= factor
+
+
+def _span_breaks(curve, t0, t1):
+    nurbs = curve if isinstance(curve, rhino3dm.NurbsCurve) else None
+    if nurbs is None and not isinstance(curve, rhino3dm.ArcCurve):
+        nurbs = curve.ToNurbsCurve()
+    if nurbs is None:
+        return np.array([t0, t1])
+    knots = np.array([nurbs.Knots[i] for i in range(len(nurbs.Knots))], dtype=float)
+    if nurbs is not curve:
+        # Knots of a converted curve live in its own domain: map them back.
+        d = nurbs.Domain
+        knots = t0 + (knots - d.T0) * (t1 - t0) / (d.T1 - d.T0)
+    inner = np.unique(knots[(knots > t0) & (knots < t1)])
+    return np.concatenate([[t0], inner, [t1]])
+
+
+def _xyz(point):
+    return (point.X, point.Y, point.Z)
