@@ -198,11 +198,12 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
         positions = solve.positions
     network.vertices_xyz = network.vertices_xyz + shift
     network.fold_curves = [c + shift for c in network.fold_curves]
+    positions = network.vertices_xyz.copy() if solve is None else positions + shift
     return FoldResult(
         network=network,
         flat=network.vertices_xyz,
         start=start + shift,
-        positions=positions + shift,
+        positions=positions,
         solve=solve,
         solver=solver,
         angles=angles,

@@ -85,6 +85,8 @@ class HeadlessPrompt(Prompt):
     def _ask(self, key, message, parse, default=None):
         if key in self.preset:
             return parse(str(self.preset[key]))
+        if isinstance(default, float):
+            default = f"{default:g}"
         shown = f"{message} <{default}>: " if default is not None else f"{message}: "
         while True:
             self.stderr.write(shown)

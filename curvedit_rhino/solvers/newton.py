@@ -20,7 +20,8 @@ Constraints are numbered column by column, so ``J J^T`` is banded (about
 twice the conditions per column) and its Cholesky factor costs O(n).
 
 Large fold angles are reached by continuation: the fold is applied in steps of
-at most ``step_degrees``, each one projected before the next.
+at most ``step_degrees``, each one projected before the next. The result is
+placed where it best fits the folded start (rigid motions are free).
 """
 from __future__ import annotations
 
@@ -74,6 +75,10 @@ class Conditions:
             self.free = ~np.repeat(fixed, 3)[self.J_cols]
         flat = network.vertices_xyz
         self.cell_scale = 1.0 / np.linalg.norm(self._planarity_gradient(flat), axis=1)
+        # Lengths that make each residual dimensionless (a strain), for the merit.
+        self.length_scale = np.empty(self.count)
+        self.length_scale[self.row_len] = self.rest
+        self.length_scale[self.row_cell] = np.linalg.norm(flat[self.cells[:, 3]] - flat[self.cells[:, 0]], axis=1)
         self.held = held_angles
 
     def _planarity_gradient(self, x):
@@ -123,7 +128,7 @@ def project(conditions, x, monitor, *, tol_merit, final, mu0=1e-6, max_tries=12)
     stage reached ``tol_merit`` and the caller should go on).
     """
     r = conditions.residual(x)
-    merit = float(np.abs(r).max())
+    merit = float(np.abs(r / conditions.length_scale).max())
     mu = mu0
     while True:
         reason = monitor.check(x, final=final)
@@ -142,7 +147,7 @@ def project(conditions, x, monitor, *, tol_merit, final, mu0=1e-6, max_tries=12)
             r_trial = conditions.residual(trial)
             if np.all(np.isfinite(r_trial)) and np.linalg.norm(r_trial) < np.linalg.norm(r):
                 x, r = trial, r_trial
-                merit = float(np.abs(r).max())
+                merit = float(np.abs(r / conditions.length_scale).max())
                 mu = mu / 10.0 if mu > 1e-14 else 0.0
                 break
             mu = max(mu * 10.0, 1e-8)
@@ -187,7 +192,23 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if reason is not None:
                 break
             x = folding.refold(network, x, angles / steps)
+    if problem.fixed is None or not np.any(problem.fixed):
+        x = align_rigidly(x, problem.start)
     return monitor.result(x, reason, steps=steps)
+
+
+def align_rigidly(x, target):
+    """Move ``x`` rigidly to best fit ``target`` (Kabsch).
+
+    The conditions leave rigid motions free, and which diagonal each cell keeps
+    tilts the steps' rounding one way or the other; placing the result where
+    it best fits the folded start makes it independent of the numbering.
+    """
+    xc, tc = x.mean(axis=0), target.mean(axis=0)
+    u, _, vt = np.linalg.svd((x - xc).T @ (target - tc))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    rotation = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return (x - xc) @ rotation.T + tc
 
 
 __all__ = ["solve", "Conditions", "CONVERGED", "DIVERGED", "MAX_ITERATIONS", "MAX_SECONDS"]

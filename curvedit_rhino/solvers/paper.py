@@ -1,16 +1,15 @@
 """The paper's relaxation (CURVED.IT, 3.3.5-3.3.6): the reference solver.
 
-Each spring measures its length defect D - d; every particle moves by the
-damping factor times the sum of half the defects of its springs, along each
-spring. Both ends share the correction, so each spring alone would be
-restored in one step with damping 1.
+Each spring measures its length defect D - d (the residual force); every
+particle moves by the damping factor times the sum of the defects of its
+springs, each along its spring.
 
 Stability: the step is gradient descent on E = 1/2 sum (D - d)^2 with step
-damping / 2, and the Hessian of E near a solution has eigenvalues up to
-2 * (largest particle degree). It is stable for damping < 2 / degree; the
-default, 1 / degree, is half that bound (0.125 for the paper's grid, where a
-fold particle has 8 springs). With 0.5 it is not stable: started next to a
-solution, it drifts away.
+length = damping, and the Hessian of E near a solution has eigenvalues up to
+2 * (largest particle degree) (Gershgorin, whatever the shape). It is stable
+for damping < 1 / degree; the default, 1 / (2 * degree), is half that bound
+(1/16 for the paper's grid, where a fold particle has 8 springs). With 0.5 it
+is not stable: started next to a solution, it drifts away.
 """
 from __future__ import annotations
 
@@ -20,9 +19,9 @@ from . import CONVERGED, Monitor
 
 
 def stable_damping(network):
-    """Half the largest stable damping factor of this network."""
+    """Half the largest damping factor that is stable on this network, by Gershgorin."""
     degree = np.bincount(network.edges_vertices.ravel(), minlength=len(network.vertices_xyz))
-    return 1.0 / float(degree.max())
+    return 0.5 / float(degree.max())
 
 
 def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, record_every=1):
@@ -56,11 +55,11 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, rec
                 break
             vec = x[edges[:, 1]] - x[edges[:, 0]]
             length = np.linalg.norm(vec, axis=1)
-            # Half the defect to each end, along the spring.
-            half = (0.5 * (length - rest) / length)[:, None] * vec
+            # The defect pulls both ends, along the spring.
+            defect = ((length - rest) / length)[:, None] * vec
             move = np.zeros_like(x)
-            np.add.at(move, edges[:, 0], half)
-            np.add.at(move, edges[:, 1], -half)
+            np.add.at(move, edges[:, 0], defect)
+            np.add.at(move, edges[:, 1], -defect)
             if moving is not None:
                 move[~moving] = 0.0
             x += damping * move
