@@ -127,6 +127,10 @@ class Monitor:
         self.t0 = time.perf_counter()
         self.last = None
 
+    def new_stage(self):
+        """A continuation step begins: the strain may rise again, that is no divergence."""
+        self.best = np.inf
+
     def measure(self, positions):
         """(max strain, rms strain, largest residual force) of these positions."""
         net = self.network

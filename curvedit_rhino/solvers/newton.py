@@ -192,6 +192,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if reason is not None:
                 break
             x = folding.refold(network, x, angles / steps)
+            monitor.new_stage()
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)
     return monitor.result(x, reason, steps=steps)
