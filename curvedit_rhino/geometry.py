@@ -209,6 +209,10 @@ def rotate_about_axes(points, centers, axes, angles):
 def segments_intersect_2d(a, b, tol):
     """Whether two 2-D polylines cross or come within ``tol`` of each other.
 
+    Candidate segment pairs come from a k-d tree of segment midpoints (two
+    segments can only meet if their midpoints are within the sum of their
+    half lengths plus ``tol``); the candidates are then tested exactly.
+
     Parameters
     ----------
     a : (n, 2) float
@@ -219,22 +223,19 @@ def segments_intersect_2d(a, b, tol):
     -------
     bool
     """
-    a0, a1 = a[:-1], a[1:]
-    b0, b1 = b[:-1], b[1:]
-    # Prune by bounding boxes in chunks, then test the survivors exactly.
-    amin, amax = np.minimum(a0, a1) - tol, np.maximum(a0, a1) + tol
-    bmin, bmax = np.minimum(b0, b1), np.maximum(b0, b1)
-    chunk = max(1, 2_000_000 // max(len(b0), 1))
-    for start in range(0, len(a0), chunk):
-        sl = slice(start, start + chunk)
-        overlap = np.all(amin[sl, None, :] <= bmax[None, :, :], axis=2) & np.all(
-            amax[sl, None, :] >= bmin[None, :, :], axis=2
-        )
-        ia, ib = np.nonzero(overlap)
-        if len(ia) == 0:
+    from scipy.spatial import cKDTree
+
+    a0, a1, b0, b1 = a[:-1], a[1:], b[:-1], b[1:]
+    half_a = 0.5 * np.linalg.norm(a1 - a0, axis=1)
+    half_b = 0.5 * np.linalg.norm(b1 - b0, axis=1)
+    tree_a, tree_b = cKDTree(0.5 * (a0 + a1)), cKDTree(0.5 * (b0 + b1))
+    reach = half_a.max() + half_b.max() + tol
+    for ia, partners in enumerate(tree_a.query_ball_tree(tree_b, reach)):
+        if not partners:
             continue
-        ia = ia + start
-        if np.any(_segment_distance_2d(a0[ia], a1[ia], b0[ib], b1[ib]) <= tol):
+        ib = np.asarray(partners)
+        ia_rep = np.full(len(ib), ia)
+        if np.any(_segment_distance_2d(a0[ia_rep], a1[ia_rep], b0[ib], b1[ib]) <= tol):
             return True
     return False
 

@@ -193,7 +193,12 @@ def _own_plane_deviation(points):
 
 
 def _side_of(fold, curve, normal):
-    """+1 or -1: the side of ``fold`` all of ``curve`` is on; 0 if it is on both."""
+    """+1 or -1: the side of ``fold`` all of ``curve`` is on; 0 if it is on both.
+
+    Called once the curves are known not to cross, so the side can only change
+    where the curve passes beyond the fold's ends: a few hundred samples do.
+    """
+    curve = curve[np.unique(np.linspace(0, len(curve) - 1, min(len(curve), 512)).astype(int))]
     foot, tangent, _ = geometry.closest_points_on_polyline(fold, curve)
     side = np.einsum("ij,ij->i", np.cross(tangent, curve - foot), np.broadcast_to(normal, curve.shape))
     if np.all(side > 0):
