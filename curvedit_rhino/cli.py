@@ -80,6 +80,16 @@ def build_parser():
     report.add_argument("--solvers", default="paper,dr,newton", help="comma-separated (default paper,dr,newton)")
     report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
     report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
+
+    preview = sub.add_parser(
+        "preview",
+        help="render the folded networks of a .3dm to a PNG (needs matplotlib)",
+        description="Draws every run curvedit wrote into the file, panels shaded. pip install 'curvedit-rhino[plot]'.",
+    )
+    preview.add_argument("input", metavar="OUTPUT.3dm")
+    preview.add_argument("--png", metavar="FILE", required=True, help="the picture to write")
+    preview.add_argument("--run", metavar="NAME", help="only this run (e.g. 'run 1'); default all")
+    preview.add_argument("--title", help="a title over the picture")
     return parser
 
 
@@ -171,7 +181,23 @@ def cmd_report(args, stdout, stderr, stdin=None):
     return EXIT_OK
 
 
-COMMANDS = {"fold": cmd_fold, "report": cmd_report}
+def cmd_preview(args, stdout, stderr, stdin=None):
+    from .preview import render_grids
+    from .rhino_io import Document
+
+    runs = Document(args.input).folded_runs()
+    if args.run is not None:
+        if args.run not in runs:
+            raise InputError(f"run {args.run!r}: not in {args.input} (runs: {', '.join(sorted(runs)) or 'none'})")
+        runs = {args.run: runs[args.run]}
+    if not runs:
+        raise InputError(f"{args.input}: has no polylines written by curvedit fold")
+    render_grids(list(runs.values()), args.png, title=args.title)
+    stdout.write(f"{args.png}\n")
+    return EXIT_OK
+
+
+COMMANDS = {"fold": cmd_fold, "report": cmd_report, "preview": cmd_preview}
 
 
 def main(argv=None, stdout=None, stderr=None, stdin=None):

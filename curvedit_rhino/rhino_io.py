@@ -170,6 +170,23 @@ class Document:
         )
         return Tolerance(size=float(diagonal) if diagonal > 0 else 1.0, absolute=self.absolute_tolerance)
 
+    def folded_runs(self):
+        """Rows written by curvedit, per run: {run name: (rows, columns, 3) float}."""
+        runs = {}
+        for obj in self.model.Objects:
+            text = obj.Attributes
+            if text.GetUserString("curvedit.role") != "row" or not isinstance(obj.Geometry, rhino3dm.PolylineCurve):
+                continue
+            g = obj.Geometry
+            points = np.array([_xyz(g.Point(i)) for i in range(g.PointCount)])
+            runs.setdefault(text.GetUserString("curvedit.run") or "run", {})[int(text.GetUserString("curvedit.index"))] = points
+        grids = {}
+        for name, rows in runs.items():
+            lengths = {len(p) for p in rows.values()}
+            if len(rows) >= 2 and len(lengths) == 1:
+                grids[name] = np.stack([rows[i] for i in sorted(rows)])
+        return grids
+
     # -- writing -------------------------------------------------------
     def run_layer(self, prefix="run"):
         """Index of a new sublayer ``CURVED.IT::run N`` (N one past the last)."""
