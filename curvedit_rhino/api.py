@@ -113,7 +113,7 @@ class FoldResult:
     @property
     def crease_angles(self):
         """Per fold row: (divisions,) float, degrees."""
-        return folding.crease_angles(self.network, self.positions)
+        return folding.crease_angles(self.network, self.positions, self.angles)
 
     @property
     def crease_angle(self):
@@ -123,7 +123,7 @@ class FoldResult:
     @property
     def crease_summary(self):
         """Per fold row: (min, mean, max) degrees."""
-        return folding.crease_summary(self.network, self.positions)
+        return folding.crease_summary(self.network, self.positions, self.angles)
 
     def polylines(self):
         """Rows and columns of the relaxed grid as arrays.

@@ -74,12 +74,19 @@ def cell_normals(network, positions):
     return normals / np.linalg.norm(normals, axis=1)[:, None]
 
 
-def crease_angles(network, positions):
+def crease_angles(network, positions, reference=None):
     """Signed fold angle along each crease segment, degrees.
 
     The dihedral angle between the two cells that share a segment of a fold row,
     0 for a flat sheet, positive where the far side is lifted towards the
     drawing's normal (the sign convention of the fold angle).
+
+    Parameters
+    ----------
+    reference : sequence of float, optional
+        The requested angle per fold: readings are unwrapped to within 180
+        degrees of it, so a crease folded past 180 (the sheets through each
+        other) reads as more than 180 instead of jumping to the other sign.
 
     Returns
     -------
@@ -91,7 +98,7 @@ def crease_angles(network, positions):
     normals = cell_normals(network, positions)
     grid = network.rows(positions)
     result = []
-    for fold_row in network.fold_rows:
+    for k, fold_row in enumerate(network.fold_rows):
         below = slice((fold_row - 1) * divisions, fold_row * divisions)
         above = slice(fold_row * divisions, (fold_row + 1) * divisions)
         axis = grid[fold_row, 1:] - grid[fold_row, :-1]
@@ -99,10 +106,15 @@ def crease_angles(network, positions):
         n1, n2 = normals[below], normals[above]
         angle = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), axis), np.einsum("ij,ij->i", n1, n2))
         orientation = np.sign(flat_normals[below] @ network.normal)
-        result.append(np.degrees(angle * orientation))
+        degrees = np.degrees(angle * orientation)
+        if reference is not None:
+            centre = float(reference[k])
+            degrees = centre + (degrees - centre + 180.0) % 360.0 - 180.0
+        result.append(degrees)
     return result
 
 
-def crease_summary(network, positions):
+def crease_summary(network, positions, reference=None):
     """(min, mean, max) of the crease angle, degrees, per fold row."""
-    return [(float(a.min()), float(a.mean()), float(a.max())) for a in crease_angles(network, positions)]
+    return [(float(a.min()), float(a.mean()), float(a.max()))
+            for a in crease_angles(network, positions, reference)]

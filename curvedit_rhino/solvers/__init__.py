@@ -25,7 +25,7 @@ DEFAULT_SOLVER = "newton"
 #: seconds on an ordinary drawing. ``newton`` goes to what a fabricator needs.
 DEFAULT_TOLERANCE = {"newton": 1e-9, "paper": 1e-4, "dr": 1e-4}
 DEFAULT_MAX_SECONDS = {"newton": 60.0, "paper": 60.0, "dr": 60.0}
-DEFAULT_MAX_ITERATIONS = {"newton": 500, "paper": 2_000_000, "dr": 2_000_000}
+DEFAULT_MAX_ITERATIONS = {"newton": 2000, "paper": 2_000_000, "dr": 2_000_000}
 
 #: Stop reasons.
 CONVERGED = "converged"

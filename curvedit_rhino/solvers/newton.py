@@ -4,9 +4,13 @@ With both diagonals, each grid cell is four points with six distances; at a
 planar cell those six are linearly dependent, so the Jacobian of the paper's
 length conditions loses one rank per cell at every solution and every
 first-order method crawls there. This solver keeps four edges and one
-diagonal per cell and adds one planarity condition instead of the second
-diagonal: the same solutions nearby (a planar cell with five of its lengths
-has the sixth), and a Jacobian of full row rank.
+diagonal per cell and adds one flatness condition instead of the second
+diagonal: the dihedral angle of the cell's two triangles about the kept
+diagonal is zero. A flat cell with five of its lengths has the sixth, so the
+solutions are the same, and the Jacobian has full row rank. (A plain
+planarity condition, det[b - a, c - a, d - a] = 0, would also admit the cell
+folded over onto itself, which for a thin cell lies within a few per cent
+of strain of the true one: the dihedral angle tells the two apart.)
 
 The network is a mechanism (one degree of freedom per fold, plus rigid
 motions), so the conditions do not fix a unique form. Each step is the
@@ -41,7 +45,8 @@ class Conditions:
     minimum-norm step does not depend on the scaling, the conditioning does):
 
     - length, for rows, columns and one diagonal: ``(|e|^2 - d^2) / (2 d)``;
-    - planarity, per cell: ``det[b - a, c - a, d - a]`` over its flat gradient norm;
+    - flatness, per cell: the dihedral angle about the kept diagonal times the
+      harmonic mean of the two triangles' heights over it (flat: a length);
     - held angles (optional): mean crease angle minus its target, radians.
     """
 
@@ -63,7 +68,7 @@ class Conditions:
         position[order] = np.arange(self.count)
         self.row_len, self.row_cell = position[:n_len], position[n_len:]
 
-        # Sparsity of J: 6 entries per length, 12 per planarity condition.
+        # Sparsity of J: 6 entries per length, 12 per flatness condition.
         self.n_var = 3 * len(network.vertices_xyz)
         xyz = np.arange(3)
         len_cols = np.concatenate([3 * self.edges[:, :1] + xyz, 3 * self.edges[:, 1:] + xyz], axis=1)
@@ -74,92 +79,182 @@ class Conditions:
         if fixed is not None and np.any(fixed):
             self.free = ~np.repeat(fixed, 3)[self.J_cols]
         flat = network.vertices_xyz
-        self.cell_scale = 1.0 / np.linalg.norm(self._planarity_gradient(flat), axis=1)
+        a, b, c, d = (flat[self.cells[:, k]] for k in range(4))
+        diagonal = np.linalg.norm(d - a, axis=1)
+        height_b = np.linalg.norm(np.cross(b - a, d - a), axis=1) / diagonal
+        height_c = np.linalg.norm(np.cross(c - a, d - a), axis=1) / diagonal
+        self.cell_scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
         self.length_scale[self.row_len] = self.rest
-        self.length_scale[self.row_cell] = np.linalg.norm(flat[self.cells[:, 3]] - flat[self.cells[:, 0]], axis=1)
+        self.length_scale[self.row_cell] = self.cell_scale
         self.held = held_angles
 
-    def _planarity_gradient(self, x):
+    def _hinge(self, x):
+        """Dihedral angle of each cell about its diagonal a-d, and its gradient.
+
+        Triangles (b, a, d) and (c, d, a), normals n1 = (a - b) x (d - b) and
+        n2 = (d - c) x (a - c): equal on a flat cell (Tamstorf & Grinspun 2013).
+        """
         a, b, c, d = (x[self.cells[:, k]] for k in range(4))
-        gb = np.cross(c - a, d - a)
-        gc = np.cross(d - a, b - a)
-        gd = np.cross(b - a, c - a)
-        return np.concatenate([-(gb + gc + gd), gb, gc, gd], axis=1)
+        e = d - a
+        length = np.linalg.norm(e, axis=1)
+        unit = e / length[:, None]
+        n1 = np.cross(a - b, d - b)
+        n2 = np.cross(d - c, a - c)
+        angle = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
+        w1 = n1 / np.einsum("ij,ij->i", n1, n1)[:, None]
+        w2 = n2 / np.einsum("ij,ij->i", n2, n2)[:, None]
+        gb = -length[:, None] * w1
+        gc = -length[:, None] * w2
+        ga = np.einsum("ij,ij->i", d - b, unit)[:, None] * w1 + np.einsum("ij,ij->i", d - c, unit)[:, None] * w2
+        gd = np.einsum("ij,ij->i", b - a, unit)[:, None] * w1 + np.einsum("ij,ij->i", c - a, unit)[:, None] * w2
+        return angle, np.concatenate([ga, gb, gc, gd], axis=1)
 
     def residual(self, x):
         r = np.empty(self.count)
         e = x[self.edges[:, 1]] - x[self.edges[:, 0]]
         r[self.row_len] = (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
-        a, b, c, d = (x[self.cells[:, k]] for k in range(4))
-        r[self.row_cell] = np.einsum("ij,ij->i", b - a, np.cross(c - a, d - a)) * self.cell_scale
+        r[self.row_cell] = self._hinge(x)[0] * self.cell_scale
         return r
 
     def jacobian(self, x):
         e = (x[self.edges[:, 1]] - x[self.edges[:, 0]]) / self.rest[:, None]
         len_data = np.concatenate([-e, e], axis=1).ravel()
-        cell_data = (self._planarity_gradient(x) * self.cell_scale[:, None]).ravel()
+        cell_data = (self._hinge(x)[1] * self.cell_scale[:, None]).ravel()
         data = np.concatenate([len_data, cell_data])
         if self.free is not None:
             data = data * self.free
         return scipy.sparse.csr_matrix((data, (self.J_rows, self.J_cols)), shape=(self.count, self.n_var))
 
 
-def _banded_normal_solve(J, r, mu):
-    """Solve (J J^T + mu I) y = r by banded Cholesky; None if not positive definite."""
-    A = (J @ J.T).tocoo()
-    upper = A.col >= A.row
-    rows, cols, vals = A.row[upper], A.col[upper], A.data[upper]
-    u = int((cols - rows).max()) if len(rows) else 0
-    ab = np.zeros((u + 1, A.shape[0]))
-    ab[u + rows - cols, cols] = vals
-    ab[u] += mu
+class NormalEquations:
+    """Banded Cholesky factor of J J^T + mu I, reused for several right-hand sides."""
+
+    def __init__(self, J, mu):
+        A = (J @ J.T).tocoo()
+        upper = A.col >= A.row
+        rows, cols, vals = A.row[upper], A.col[upper], A.data[upper]
+        u = int((cols - rows).max()) if len(rows) else 0
+        ab = np.zeros((u + 1, A.shape[0]))
+        ab[u + rows - cols, cols] = vals
+        ab[u] += mu
+        self.J = J
+        self.factor = scipy.linalg.cholesky_banded(ab, lower=False, check_finite=False)
+
+    def step(self, r):
+        """Minimum-norm correction -J^T (J J^T + mu I)^-1 r, as (n, 3)."""
+        y = scipy.linalg.cho_solve_banded((self.factor, False), r, check_finite=False)
+        return -(self.J.T @ y).reshape(-1, 3)
+
+
+def _factor(J, mu):
     try:
-        return scipy.linalg.solveh_banded(ab, r, lower=False, check_finite=False)
+        return NormalEquations(J, mu)
     except (np.linalg.LinAlgError, ValueError):
         return None
 
 
-def project(conditions, x, monitor, *, tol_merit, final, mu0=1e-6, max_tries=12):
+def _corrected_step(conditions, normal, x, r, max_corrections):
+    """A Gauss-Newton step, then chord corrections with the same factor.
+
+    The length conditions are quadratic and the flatness ones smooth: after a
+    step the residual left is the curvature term, and a correction with the
+    same factor removes most of it (the second-order correction of SQP).
+    The corrections go on while each at least halves the residual.
+
+    Returns the best point found and its residual.
+    """
+    norm0 = np.linalg.norm(r)
+    best_x, best_r, best_norm = None, None, norm0
+    current, r_current = x, r
+    for k in range(max_corrections + 1):
+        trial = current + normal.step(r_current)
+        r_trial = conditions.residual(trial)
+        if not np.all(np.isfinite(r_trial)):
+            break
+        norm = np.linalg.norm(r_trial)
+        improving = norm < 0.5 * np.linalg.norm(r_current)
+        if norm < best_norm:
+            best_x, best_r, best_norm = trial, r_trial, norm
+        elif k > 0:
+            break
+        if k > 0 and not improving:
+            break
+        current, r_current = trial, r_trial
+    return best_x, best_r
+
+
+#: Internal: a continuation stage that did not converge fast; the step is cut.
+STAGE_FAILED = "stage_failed"
+
+
+def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, mu_limit=None,
+            max_tries=12, max_corrections=4):
     """Damped minimum-norm Gauss-Newton iterations from ``x``.
 
-    Returns the positions and a stop reason (``None`` when an intermediate
-    stage reached ``tol_merit`` and the caller should go on).
+    Parameters
+    ----------
+    tol_merit : float
+        For an intermediate stage (``final=False``): return once the largest
+        dimensionless residual is below this.
+    stage_iterations, mu_limit : optional
+        An intermediate stage that needs more iterations, or more damping,
+        gives up with STAGE_FAILED: the continuation then takes a shorter step.
+
+    Returns
+    -------
+    positions, reason
+        ``reason`` is None when an intermediate stage reached ``tol_merit``.
     """
     r = conditions.residual(x)
     merit = float(np.abs(r / conditions.length_scale).max())
-    mu = mu0
+    mu = 0.0
+    done = 0
     while True:
         reason = monitor.check(x, final=final)
         if reason is not None:
             return x, reason
         if not final and merit <= tol_merit:
             return x, None
+        if stage_iterations is not None and done >= stage_iterations:
+            return x, STAGE_FAILED
+        done += 1
         J = conditions.jacobian(x)
         for _ in range(max_tries):
-            y = _banded_normal_solve(J, r, mu)
-            if y is None:
+            normal = _factor(J, mu)
+            if normal is None:
                 mu = max(mu * 10.0, 1e-12)
                 continue
-            dx = -(J.T @ y).reshape(-1, 3)
-            trial = x + dx
-            r_trial = conditions.residual(trial)
-            if np.all(np.isfinite(r_trial)) and np.linalg.norm(r_trial) < np.linalg.norm(r):
+            trial, r_trial = _corrected_step(conditions, normal, x, r, max_corrections)
+            if trial is not None:
                 x, r = trial, r_trial
                 merit = float(np.abs(r / conditions.length_scale).max())
-                mu = mu / 10.0 if mu > 1e-14 else 0.0
+                mu = mu / 10.0 if mu > 1e-12 else 0.0
                 break
             mu = max(mu * 10.0, 1e-8)
+            if mu_limit is not None and mu > mu_limit:
+                return x, STAGE_FAILED
         else:
             # No damping made progress: at the precision floor or stuck.
             if monitor.last is not None and monitor.last <= monitor.tol_strain:
                 return x, CONVERGED
-            return x, STALLED
+            return x, STALLED if final else STAGE_FAILED
 
 
-def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0, record_every=1):
+def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0, min_step_degrees=1e-2,
+          stage_iterations=15, record_every=1):
     """Project the folded start onto the isometric configurations.
+
+    The fold is followed from the flat sheet in steps (continuation): a
+    step that does not converge within ``stage_iterations`` is cut to a
+    quarter and tried again from the last converged form, a step that does is
+    lengthened. Each step refolds the last form about its own fold rows by
+    what the path still lacks of its target angle. A fold of at most
+    ``step_degrees`` starts from ``problem.start``, the paper's fold, itself.
+    Where no step, however short, converges (a limit of the mechanism: some
+    grids cannot fold further), the furthest form is polished and returned,
+    and ``extra["fraction"]`` says how much of the angle the path reached.
 
     Parameters
     ----------
@@ -167,9 +262,8 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     tol_strain : float
         Stop when the largest relative length error of every spring of the
         paper's network (both diagonals included) is below this.
-    max_iterations, max_seconds : caps, over all continuation steps.
-    step_degrees : float
-        Largest fold increment per continuation step.
+    max_iterations, max_seconds : caps, over all steps.
+    step_degrees, min_step_degrees : longest and shortest continuation step.
 
     Returns
     -------
@@ -180,22 +274,50 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
                       max_seconds=max_seconds, record_every=record_every)
     angles = np.asarray(problem.angles, dtype=float)
-    steps = max(1, int(np.ceil(np.abs(angles).max() / step_degrees))) if len(angles) else 1
+    largest = float(np.abs(angles).max()) if len(angles) else 0.0
+    done, x_done = 0.0, network.vertices_xyz.copy()
+    increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
+    stages = cuts = 0
+    reason = None
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        if steps == 1:
-            x = problem.start.copy()
-        else:
-            x = folding.fold_start(network, angles / steps)
-        for step in range(1, steps + 1):
-            final = step == steps
-            x, reason = project(conditions, x, monitor, tol_merit=1e-6, final=final)
-            if reason is not None:
-                break
-            x = folding.refold(network, x, angles / steps)
+        while largest > 0:
+            target = min(1.0, done + increment)
+            if done == 0.0:
+                trial = problem.start.copy() if target == 1.0 else folding.fold_start(network, angles * target)
+            else:
+                reached = np.array([mean for _, mean, _ in folding.crease_summary(network, x_done, angles)])
+                trial = folding.refold(network, x_done, angles * target - reached)
             monitor.new_stage()
+            stages += 1
+            x_new, status = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
+                                    stage_iterations=stage_iterations, mu_limit=1e-2)
+            if status is None:
+                done, x_done = target, x_new
+                if done >= 1.0:
+                    break
+                increment = min(2.0 * increment, step_degrees / largest)
+            elif status == STAGE_FAILED:
+                cuts += 1
+                increment /= 4.0
+                if increment * largest < min_step_degrees:
+                    # A limit of the mechanism: no isometric form folds further
+                    # along this path. The furthest one is the answer; the
+                    # caller reports the angle it reached.
+                    break
+            else:
+                reason, x_done = status, x_new
+                break
+        x = x_done
+        if reason is None:
+            monitor.new_stage()
+            x, reason = project(conditions, x, monitor, tol_merit=0.0, final=True)
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)
-    return monitor.result(x, reason, steps=steps)
+    message = ""
+    if done < 1.0 and largest > 0:
+        message = (f"{reason}: max strain {monitor.last:.3g}; the network folds only to {100 * done:.3g}% of the "
+                   f"requested angle along its path ({stages} continuation steps, {cuts} cut short)")
+    return monitor.result(x, reason, message=message, steps=stages, cuts=cuts, fraction=done)
 
 
 def align_rigidly(x, target):
