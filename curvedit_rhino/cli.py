@@ -170,11 +170,12 @@ def cmd_fold(args, stdout, stderr, stdin=None):
 
 
 def cmd_report(args, stdout, stderr, stdin=None):
-    from .report import write_report
+    from .report import parse_solvers, write_report
 
     max_seconds = _positive_float(args.max_seconds, "--max-seconds")
+    solvers = parse_solvers(args.solvers)
     document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
-    paths = write_report(inputs, solvers=args.solvers, out_dir=Path(args.out), max_seconds=max_seconds,
+    paths = write_report(inputs, solvers=",".join(solvers), out_dir=Path(args.out), max_seconds=max_seconds,
                          absolute_tolerance=document.absolute_tolerance, log=stderr)
     for path in paths:
         stdout.write(f"{path}\n")

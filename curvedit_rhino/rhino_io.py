@@ -6,8 +6,6 @@ at this boundary, with the object named.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CurveditError, InputError
+from .files import atomic_path
 from .tolerance import Tolerance
 
 try:
@@ -217,17 +216,9 @@ class Document:
 
     def save(self, path):
         """Write the document atomically: a temporary file, then a rename."""
-        path = Path(path)
-        directory = path.parent if str(path.parent) else Path(".")
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-        os.close(fd)
-        try:
+        with atomic_path(path) as tmp:
             if not self.model.Write(tmp, 0):
                 raise CurveditError(f"{path}: rhino3dm could not write the file")
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
 
 
 def _is_root(layer):

@@ -63,6 +63,10 @@ class FoldProblem:
     fixed: np.ndarray | None = None
 
 
+#: Strain levels whose first crossing time every solve records.
+MILESTONES = (1e-3, 1e-6, 1e-9)
+
+
 @dataclass
 class SolveResult:
     """What a relaxation reached.
@@ -74,10 +78,16 @@ class SolveResult:
     stop_reason : str
         ``converged``, ``max_iterations``, ``max_seconds``, ``diverged`` or ``stalled``.
     iterations : int
-    history_full : (k, 4) float
-        Per iteration (the first row is the start): seconds since the solve
-        began, max relative strain, rms relative strain, largest residual
-        force (strain-weighted spring forces summed at a particle).
+    history : (k, 2) float
+        One row per iteration, the first for the start: seconds since the
+        solve began, max relative strain of every spring.
+    detail : (d, 5) float
+        At log-spaced iterations (and the last): iteration, seconds, max
+        strain, rms strain, largest residual force (the strain-weighted spring
+        forces summed at a particle).
+    time_to : dict
+        {strain level: seconds when the max strain first fell below it} for
+        the levels of MILESTONES that were reached.
     message : str
         A sentence on why it stopped.
     """
@@ -86,26 +96,28 @@ class SolveResult:
     converged: bool
     stop_reason: str
     iterations: int
-    history_full: np.ndarray
+    history: np.ndarray
+    detail: np.ndarray
+    time_to: dict
     message: str = ""
     extra: dict = field(default_factory=dict)
 
     @property
-    def history(self):
-        """(k, 2) float: seconds, max relative strain."""
-        return self.history_full[:, :2]
-
-    @property
     def seconds(self) -> float:
-        return float(self.history_full[-1, 0]) if len(self.history_full) else 0.0
+        return float(self.history[-1, 0]) if len(self.history) else 0.0
 
     @property
     def max_strain(self) -> float:
-        return float(self.history_full[-1, 1])
+        return float(self.history[-1, 1])
 
     @property
     def rms_strain(self) -> float:
-        return float(self.history_full[-1, 2])
+        return float(self.detail[-1, 3])
+
+
+def _log_spaced(iteration):
+    """Whether to keep full detail of this iteration: all of the first 100, then ~100 a decade."""
+    return iteration < 100 or iteration % max(1, 10 ** (len(str(iteration)) - 2)) == 0
 
 
 class Monitor:
@@ -115,21 +127,32 @@ class Monitor:
     the monitor owns the caps, so no solver can hang or run on after NaN.
     """
 
-    def __init__(self, network, *, tol_strain, max_iterations, max_seconds, record_every=1):
+    def __init__(self, network, *, tol_strain, max_iterations, max_seconds):
         self.network = network
         self.tol_strain = tol_strain
         self.max_iterations = max_iterations
         self.max_seconds = max_seconds
-        self.record_every = record_every
-        self.rows = []
+        self.history = []
+        self.detail = []
+        self.time_to = {}
         self.iteration = 0
         self.best = np.inf
-        self.t0 = time.perf_counter()
         self.last = None
+        #: Whether the positions checked are candidates for the answer; a
+        #: continuation's intermediate stages are not, and their strain
+        #: levels do not count for ``time_to``.
+        self.on_target = True
+        self.t0 = time.perf_counter()
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
         self.best = np.inf
+
+    def max_strain(self, positions):
+        net = self.network
+        vec = positions[net.edges_vertices[:, 1]] - positions[net.edges_vertices[:, 0]]
+        strain = np.linalg.norm(vec, axis=1) / net.edges_restlength - 1.0
+        return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
     def measure(self, positions):
         """(max strain, rms strain, largest residual force) of these positions."""
@@ -137,24 +160,21 @@ class Monitor:
         vec = positions[net.edges_vertices[:, 1]] - positions[net.edges_vertices[:, 0]]
         length = np.linalg.norm(vec, axis=1)
         strain = length / net.edges_restlength - 1.0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            pull = (strain / length)[:, None] * vec
+        if not np.all(np.isfinite(strain)):
+            return np.inf, np.inf, np.inf
+        pull = (strain / length)[:, None] * vec
         force = np.zeros_like(positions)
         np.add.at(force, net.edges_vertices[:, 0], pull)
         np.add.at(force, net.edges_vertices[:, 1], -pull)
-        if not np.all(np.isfinite(strain)):
-            return np.inf, np.inf, np.inf
         return (
             float(np.abs(strain).max()),
             float(np.sqrt(np.mean(strain**2))),
             float(np.linalg.norm(force, axis=1).max()),
         )
 
-    def max_strain(self, positions):
-        net = self.network
-        vec = positions[net.edges_vertices[:, 1]] - positions[net.edges_vertices[:, 0]]
-        strain = np.linalg.norm(vec, axis=1) / net.edges_restlength - 1.0
-        return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
+    def _keep_detail(self, positions, seconds):
+        max_s, rms_s, force = self.measure(positions)
+        self.detail.append((self.iteration, seconds, max_s, rms_s, force))
 
     def check(self, positions, *, final=True):
         """Record this iteration; return a stop reason, or None to go on.
@@ -163,11 +183,15 @@ class Monitor:
         continuation) without stopping on convergence.
         """
         seconds = time.perf_counter() - self.t0
-        if self.iteration % self.record_every == 0 or self.iteration == 0:
-            max_s, rms_s, force = self.measure(positions)
-            self.rows.append((seconds, max_s, rms_s, force))
-        else:
+        with np.errstate(invalid="ignore", over="ignore"):
             max_s = self.max_strain(positions)
+        self.history.append((seconds, max_s))
+        if _log_spaced(self.iteration):
+            with np.errstate(invalid="ignore", over="ignore"):
+                self._keep_detail(positions, seconds)
+        for level in MILESTONES if self.on_target else ():
+            if max_s <= level and level not in self.time_to:
+                self.time_to[level] = seconds
         self.last = max_s
         self.best = min(self.best, max_s)
         reason = None
@@ -181,9 +205,9 @@ class Monitor:
             reason = MAX_ITERATIONS
         elif seconds >= self.max_seconds:
             reason = MAX_SECONDS
-        if reason is not None and self.rows and self.rows[-1][1] != max_s:
-            max_s, rms_s, force = self.measure(positions)
-            self.rows.append((seconds, max_s, rms_s, force))
+        if reason is not None and (not self.detail or self.detail[-1][0] != self.iteration):
+            with np.errstate(invalid="ignore", over="ignore"):
+                self._keep_detail(positions, seconds)
         self.iteration += 1
         return reason
 
@@ -196,7 +220,9 @@ class Monitor:
             converged=reason == CONVERGED,
             stop_reason=reason,
             iterations=iterations,
-            history_full=np.array(self.rows, dtype=float).reshape(-1, 4),
+            history=np.array(self.history, dtype=float).reshape(-1, 2),
+            detail=np.array(self.detail, dtype=float).reshape(-1, 5),
+            time_to=dict(self.time_to),
             message=message,
             extra=extra,
         )

@@ -14,7 +14,7 @@ import numpy as np
 from . import CONVERGED, Monitor
 
 
-def solve(problem, *, tol_strain, max_iterations, max_seconds, record_every=1, mass_factor=1.0):
+def solve(problem, *, tol_strain, max_iterations, max_seconds, mass_factor=1.0):
     """Relax by dynamic relaxation with kinetic damping.
 
     Parameters
@@ -39,7 +39,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, record_every=1, m
     v = np.zeros_like(x)
     previous_kinetic = 0.0
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
-                      max_seconds=max_seconds, record_every=record_every)
+                      max_seconds=max_seconds)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         while True:
             reason = monitor.check(x)

@@ -243,7 +243,7 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
 
 
 def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0, min_step_degrees=1e-2,
-          stage_iterations=15, record_every=1):
+          stage_iterations=15):
     """Project the folded start onto the isometric configurations.
 
     The fold is followed from the flat sheet in steps (continuation): a
@@ -270,9 +270,9 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     SolveResult
     """
     network = problem.network
-    conditions = Conditions(network, fixed=problem.fixed)
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
-                      max_seconds=max_seconds, record_every=record_every)
+                      max_seconds=max_seconds)
+    conditions = Conditions(network, fixed=problem.fixed)
     angles = np.asarray(problem.angles, dtype=float)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
@@ -288,6 +288,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
                 reached = np.array([mean for _, mean, _ in folding.crease_summary(network, x_done, angles)])
                 trial = folding.refold(network, x_done, angles * target - reached)
             monitor.new_stage()
+            monitor.on_target = target == 1.0
             stages += 1
             x_new, status = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
                                     stage_iterations=stage_iterations, mu_limit=1e-2)
@@ -310,6 +311,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
         x = x_done
         if reason is None:
             monitor.new_stage()
+            monitor.on_target = True
             x, reason = project(conditions, x, monitor, tol_merit=0.0, final=True)
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)

@@ -24,7 +24,7 @@ def stable_damping(network):
     return 0.5 / float(degree.max())
 
 
-def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, record_every=1):
+def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None):
     """Relax by moving each particle along its springs' length defects.
 
     Parameters
@@ -47,7 +47,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, rec
     moving = None if problem.fixed is None else ~problem.fixed
     x = problem.start.copy()
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
-                      max_seconds=max_seconds, record_every=record_every)
+                      max_seconds=max_seconds)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         while True:
             reason = monitor.check(x)
