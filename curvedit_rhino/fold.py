@@ -54,7 +54,7 @@ def _rotate_beyond(network, positions, angles_deg, axis_polyline):
         flat_beyond = flat[beyond].reshape(-1, 3)
         # Which way lifts towards the normal is decided on the flat sheet.
         flat_foot, flat_tangent, _ = geometry.closest_points_on_polyline(network.fold_curves[fold_row - 1], flat_beyond)
-        lift = np.einsum("ij,j->i", np.cross(flat_tangent, flat_beyond - flat_foot), network.normal)
+        lift = np.einsum("ij,j->i", geometry.cross(flat_tangent, flat_beyond - flat_foot), network.normal)
         sign = np.where(lift >= 0, 1.0, -1.0)
         moving = out[beyond].reshape(-1, 3)
         polyline = axis_polyline(fold_row)
@@ -70,7 +70,7 @@ def _rotate_beyond(network, positions, angles_deg, axis_polyline):
 def cell_normals(network, positions):
     """Unit normal of each grid cell (row direction x column direction), (c, 3) float."""
     a, b, c, d = (positions[network.cells_vertices[:, k]] for k in range(4))
-    normals = np.cross((b - a) + (d - c), (c - a) + (d - b))
+    normals = geometry.cross((b - a) + (d - c), (c - a) + (d - b))
     return normals / np.linalg.norm(normals, axis=1)[:, None]
 
 
@@ -104,7 +104,7 @@ def crease_angles(network, positions, reference=None):
         axis = grid[fold_row, 1:] - grid[fold_row, :-1]
         axis /= np.linalg.norm(axis, axis=1)[:, None]
         n1, n2 = normals[below], normals[above]
-        angle = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), axis), np.einsum("ij,ij->i", n1, n2))
+        angle = np.arctan2(np.einsum("ij,ij->i", geometry.cross(n1, n2), axis), np.einsum("ij,ij->i", n1, n2))
         orientation = np.sign(flat_normals[below] @ network.normal)
         degrees = np.degrees(angle * orientation)
         if reference is not None:

@@ -91,17 +91,21 @@ def vertex_tangents(points):
     return tangents
 
 
-def closest_points_on_polyline(polyline, queries):
+def closest_points_on_polyline(polyline, queries, window=4):
     """Closest points on a polyline and the unit tangent there.
 
-    Exact for the polyline: candidates are the segments next to every vertex
-    within (nearest vertex distance + half the longest segment) of the query,
-    which always contains the closest segment.
+    The nearest vertex is found with a k-d tree; the closest point is then
+    sought on the ``window`` segments either side of it. On a polyline that
+    samples a curve this finds the closest point of the polyline (the nearest
+    vertex is next to the foot of the perpendicular); where two far apart
+    parts of the curve are almost equally near, it may pick the other one,
+    which is then no further than the sampling tolerance.
 
     Parameters
     ----------
     polyline : (n, 3) float, n >= 2
     queries : (q, 3) float
+    window : int
 
     Returns
     -------
@@ -114,36 +118,59 @@ def closest_points_on_polyline(polyline, queries):
     """
     from scipy.spatial import cKDTree
 
-    polyline = np.asarray(polyline, dtype=float)
+    polyline = _even_out(np.asarray(polyline, dtype=float))
     queries = np.asarray(queries, dtype=float)
     seg_start, seg_vec = polyline[:-1], np.diff(polyline, axis=0)
     seg_len2 = np.einsum("ij,ij->i", seg_vec, seg_vec)
-    half_longest = 0.5 * np.sqrt(seg_len2.max())
-    tree = cKDTree(polyline)
-    nearest, _ = tree.query(queries)
-    candidates = tree.query_ball_point(queries, nearest + half_longest + 1e-12 * (1.0 + nearest))
+    nseg = len(seg_vec)
+    _, nearest = cKDTree(polyline).query(queries)
+    segs = np.clip(nearest[:, None] + np.arange(-window, window)[None, :], 0, nseg - 1)
+    t, d2 = _foot(queries[:, None, :], seg_start[segs], seg_vec[segs], seg_len2[segs])
+    pick = np.argmin(d2, axis=1)
+    rows = np.arange(len(queries))
+    best_seg, best_t = segs[rows, pick], t[rows, pick]
     tangents_v = vertex_tangents(polyline)
     s = arc_lengths(polyline)
-    nseg = len(seg_vec)
-    out_p = np.empty_like(queries)
-    out_t = np.empty_like(queries)
-    out_s = np.empty(len(queries))
-    for k, verts in enumerate(candidates):
-        verts = np.asarray(verts, dtype=int)
-        segs = np.unique(np.concatenate([verts - 1, verts]))
-        segs = segs[(segs >= 0) & (segs < nseg)]
-        d = queries[k] - seg_start[segs]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.clip(np.einsum("ij,ij->i", d, seg_vec[segs]) / seg_len2[segs], 0.0, 1.0)
-        t = np.nan_to_num(t)
-        foot = seg_start[segs] + t[:, None] * seg_vec[segs]
-        best = int(np.argmin(np.einsum("ij,ij->i", queries[k] - foot, queries[k] - foot)))
-        i, ti = segs[best], t[best]
-        out_p[k] = foot[best]
-        tan = (1.0 - ti) * tangents_v[i] + ti * tangents_v[i + 1]
-        out_t[k] = tan / np.linalg.norm(tan)
-        out_s[k] = s[i] + ti * (s[i + 1] - s[i])
-    return out_p, out_t, out_s
+    points = seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]
+    tangents = (1.0 - best_t)[:, None] * tangents_v[best_seg] + best_t[:, None] * tangents_v[best_seg + 1]
+    tangents /= np.linalg.norm(tangents, axis=1)[:, None]
+    return points, tangents, s[best_seg] + best_t * (s[best_seg + 1] - s[best_seg])
+
+
+def _even_out(polyline):
+    """Split segments much longer than the median into equal pieces (same polyline).
+
+    A long straight segment among short ones (a line joined to an arc) would
+    otherwise be far, in vertices, from the vertex nearest to a query beside it.
+    """
+    lengths = np.linalg.norm(np.diff(polyline, axis=0), axis=1)
+    target = 2.0 * np.median(lengths)
+    pieces = np.maximum(1, np.ceil(lengths / max(target, 1e-300)).astype(np.int64))
+    if pieces.max() == 1:
+        return polyline
+    pieces = np.minimum(pieces, 100_000)
+    seg = np.repeat(np.arange(len(lengths)), pieces)
+    frac = (np.arange(len(seg)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / np.repeat(pieces, pieces)
+    points = polyline[seg] + frac[:, None] * (polyline[seg + 1] - polyline[seg])
+    return np.vstack([points, polyline[-1:]])
+
+
+def _foot(query, start, vec, len2):
+    """Parameter of the closest point on segments and the squared distance to it."""
+    d = query - start
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.nan_to_num(np.sum(d * vec, axis=-1) / len2), 0.0, 1.0)
+    foot = start + t[..., None] * vec
+    return t, np.sum((query - foot) ** 2, axis=-1)
+
+
+def cross(a, b):
+    """Row-wise cross product of (n, 3) arrays, without numpy.cross's overhead."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def plane_normal_convention(normal):

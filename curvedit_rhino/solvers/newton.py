@@ -34,6 +34,7 @@ import scipy.linalg
 import scipy.sparse
 
 from .. import fold as folding
+from ..geometry import cross
 from ..network import ANTIDIAGONAL
 from . import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED, Monitor
 
@@ -81,8 +82,8 @@ class Conditions:
         flat = network.vertices_xyz
         a, b, c, d = (flat[self.cells[:, k]] for k in range(4))
         diagonal = np.linalg.norm(d - a, axis=1)
-        height_b = np.linalg.norm(np.cross(b - a, d - a), axis=1) / diagonal
-        height_c = np.linalg.norm(np.cross(c - a, d - a), axis=1) / diagonal
+        height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal
+        height_c = np.linalg.norm(cross(c - a, d - a), axis=1) / diagonal
         self.cell_scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
@@ -100,9 +101,9 @@ class Conditions:
         e = d - a
         length = np.linalg.norm(e, axis=1)
         unit = e / length[:, None]
-        n1 = np.cross(a - b, d - b)
-        n2 = np.cross(d - c, a - c)
-        angle = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
+        n1 = cross(a - b, d - b)
+        n2 = cross(d - c, a - c)
+        angle = np.arctan2(np.einsum("ij,ij->i", cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
         w1 = n1 / np.einsum("ij,ij->i", n1, n1)[:, None]
         w2 = n2 / np.einsum("ij,ij->i", n2, n2)[:, None]
         gb = -length[:, None] * w1
