@@ -180,6 +180,8 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     shift = drawing.origin
     drawing.curves = [c - shift for c in drawing.curves]
     network = build_network(drawing, int(divisions))
+    reversed_curves, tolerance = drawing.reversed, drawing.tolerance
+    del drawing  # the dense edge samples are not needed past the division
     angles = _angles_for(network, angle)
     start = folding.fold_start(network, angles)
     if np.all(angles == 0):
@@ -207,6 +209,6 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
         solve=solve,
         solver=solver,
         angles=angles,
-        reversed=drawing.reversed,
-        tolerance=drawing.tolerance,
+        reversed=reversed_curves,
+        tolerance=tolerance,
     )

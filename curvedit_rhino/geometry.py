@@ -94,8 +94,11 @@ def vertex_tangents(points):
 def closest_points_on_polyline(polyline, queries, window=4):
     """Closest points on a polyline and the unit tangent there.
 
-    The nearest vertex is found with a k-d tree; the closest point is then
-    sought on the ``window`` segments either side of it. On a polyline that
+    The nearest vertex of a coarse subsample (every m-th, about 2000 in all)
+    is found with a k-d tree, and the closest point is then sought on the
+    segments within m + ``window`` either side of it. (A k-d tree of all the
+    vertices of a dense curve is slow for queries far from it: many vertices
+    are almost equally near.) On a polyline that
     samples a curve this finds the closest point of the polyline (the nearest
     vertex is next to the foot of the perpendicular); where two far apart
     parts of the curve are almost equally near, it may pick the other one,
@@ -123,12 +126,20 @@ def closest_points_on_polyline(polyline, queries, window=4):
     seg_start, seg_vec = polyline[:-1], np.diff(polyline, axis=0)
     seg_len2 = np.einsum("ij,ij->i", seg_vec, seg_vec)
     nseg = len(seg_vec)
-    _, nearest = cKDTree(polyline).query(queries)
-    segs = np.clip(nearest[:, None] + np.arange(-window, window)[None, :], 0, nseg - 1)
-    t, d2 = _foot(queries[:, None, :], seg_start[segs], seg_vec[segs], seg_len2[segs])
-    pick = np.argmin(d2, axis=1)
-    rows = np.arange(len(queries))
-    best_seg, best_t = segs[rows, pick], t[rows, pick]
+    step = max(1, int(np.ceil(len(polyline) / 2000)))
+    coarse = np.append(np.arange(0, len(polyline), step), len(polyline) - 1)
+    _, nearest = cKDTree(polyline[coarse]).query(queries)
+    reach = step + window
+    best_seg = np.empty(len(queries), dtype=np.int64)
+    best_t = np.empty(len(queries))
+    chunk = max(1, (1 << 15) // (2 * reach))  # bounds the (queries, candidates, 3) temporaries
+    for start in range(0, len(queries), chunk):
+        sl = slice(start, start + chunk)
+        segs = np.clip(coarse[nearest[sl]][:, None] + np.arange(-reach, reach)[None, :], 0, nseg - 1)
+        t, d2 = _foot(queries[sl, None, :], seg_start[segs], seg_vec[segs], seg_len2[segs])
+        pick = np.argmin(d2, axis=1)
+        rows = np.arange(len(segs))
+        best_seg[sl], best_t[sl] = segs[rows, pick], t[rows, pick]
     tangents_v = vertex_tangents(polyline)
     s = arc_lengths(polyline)
     points = seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]

@@ -21,7 +21,10 @@ Levenberg-Marquardt damping, large far away and on kinked fold curves, zero
 near the answer, where convergence is quadratic.
 
 Constraints are numbered column by column, so ``J J^T`` is banded (about
-twice the conditions per column) and its Cholesky factor costs O(n).
+twice the conditions per column) and its Cholesky factor costs O(n). It is
+assembled straight into LAPACK's band storage from the gradient blocks of
+the conditions (no sparse matrix product), which keeps the memory per
+particle small.
 
 Large fold angles are reached by continuation: the fold is applied in steps of
 at most ``step_degrees``, each one projected before the next. The result is
@@ -31,7 +34,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse
 
 from .. import fold as folding
 from ..geometry import cross
@@ -69,16 +71,16 @@ class Conditions:
         position[order] = np.arange(self.count)
         self.row_len, self.row_cell = position[:n_len], position[n_len:]
 
-        # Sparsity of J: 6 entries per length, 12 per flatness condition.
-        self.n_var = 3 * len(network.vertices_xyz)
-        xyz = np.arange(3)
-        len_cols = np.concatenate([3 * self.edges[:, :1] + xyz, 3 * self.edges[:, 1:] + xyz], axis=1)
-        cell_cols = (3 * self.cells[:, :, None] + xyz).reshape(n_cell, 12)
-        self.J_rows = np.concatenate([np.repeat(self.row_len, 6), np.repeat(self.row_cell, 12)])
-        self.J_cols = np.concatenate([len_cols.ravel(), cell_cols.ravel()])
-        self.free = None
-        if fixed is not None and np.any(fixed):
-            self.free = ~np.repeat(fixed, 3)[self.J_cols]
+        # Each condition touches two (length) or four (flatness) particles: its
+        # row of J is a gradient 3-vector per such "slot". Slots are listed
+        # lengths' first ends, lengths' second ends, then cells' corners.
+        self.n_points = len(network.vertices_xyz)
+        self.slot_vertex = np.concatenate([self.edges[:, 0], self.edges[:, 1]] +
+                                          [self.cells[:, k] for k in range(4)]).astype(np.int32)
+        self.slot_condition = np.concatenate([self.row_len, self.row_len] +
+                                             [self.row_cell] * 4).astype(np.int32)
+        self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
+        self._pairs()
         flat = network.vertices_xyz
         a, b, c, d = (flat[self.cells[:, k]] for k in range(4))
         diagonal = np.linalg.norm(d - a, axis=1)
@@ -91,7 +93,7 @@ class Conditions:
         self.length_scale[self.row_cell] = self.cell_scale
         self.held = held_angles
 
-    def _hinge(self, x):
+    def _hinge(self, x, gradient=True):
         """Dihedral angle of each cell about its diagonal a-d, and its gradient.
 
         Triangles (b, a, d) and (c, d, a), normals n1 = (a - b) x (d - b) and
@@ -104,6 +106,8 @@ class Conditions:
         n1 = cross(a - b, d - b)
         n2 = cross(d - c, a - c)
         angle = np.arctan2(np.einsum("ij,ij->i", cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
+        if not gradient:
+            return angle, None
         w1 = n1 / np.einsum("ij,ij->i", n1, n1)[:, None]
         w2 = n2 / np.einsum("ij,ij->i", n2, n2)[:, None]
         gb = -length[:, None] * w1
@@ -116,42 +120,102 @@ class Conditions:
         r = np.empty(self.count)
         e = x[self.edges[:, 1]] - x[self.edges[:, 0]]
         r[self.row_len] = (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
-        r[self.row_cell] = self._hinge(x)[0] * self.cell_scale
+        r[self.row_cell] = self._hinge(x, gradient=False)[0] * self.cell_scale
         return r
 
-    def jacobian(self, x):
+    def _pairs(self):
+        """Which gradient blocks meet in J J^T, and where in its band they go.
+
+        (J J^T)[a, b] is the sum, over the particles conditions a and b share,
+        of the dot products of their gradients there. The pairs of slots on
+        the same particle are listed once; their band positions follow.
+        """
+        vertex = self.slot_vertex
+        slots = np.arange(len(vertex), dtype=np.int32)
+        if self.slot_free is not None:
+            slots = slots[self.slot_free]
+        order = np.argsort(vertex[slots], kind="stable")
+        slots = slots[order]
+        vertex = vertex[slots]
+        del order
+        ends = np.searchsorted(vertex, vertex, side="right").astype(np.int32)
+        position = np.arange(len(slots), dtype=np.int32)
+        groups = [np.nonzero(position + offset < ends)[0] for offset in range(int((ends - position).max()))]
+        total = sum(len(g) for g in groups)
+        first = np.empty(total, dtype=np.int32)
+        second = np.empty(total, dtype=np.int32)
+        at = 0
+        for offset, k in enumerate(groups):
+            first[at:at + len(k)] = slots[k]
+            second[at:at + len(k)] = slots[k + offset]
+            at += len(k)
+        del groups, position, ends, vertex, slots
+        a, b = self.slot_condition[first], self.slot_condition[second]
+        row, col = np.minimum(a, b), np.maximum(a, b)
+        del a, b
+        self.band = int((col - row).max()) if len(row) else 0
+        # Index into the band stored column by column (Fortran order, as LAPACK
+        # takes it without a copy): column col, row band + row - col.
+        # int64, numpy.bincount's own index type: no converted copy at the peak.
+        target = col.astype(np.int64) * (self.band + 1) + (self.band + row - col)
+        del row, col
+        order = np.argsort(target, kind="stable")
+        self.pair_first, self.pair_second, self.pair_target = first[order], second[order], target[order]
+
+    def gradients(self, x):
+        """Rows of J, one 3-vector per slot, (slots, 3): d residual / d particle."""
         e = (x[self.edges[:, 1]] - x[self.edges[:, 0]]) / self.rest[:, None]
-        len_data = np.concatenate([-e, e], axis=1).ravel()
-        cell_data = (self._hinge(x)[1] * self.cell_scale[:, None]).ravel()
-        data = np.concatenate([len_data, cell_data])
-        if self.free is not None:
-            data = data * self.free
-        return scipy.sparse.csr_matrix((data, (self.J_rows, self.J_cols)), shape=(self.count, self.n_var))
+        hinge = self._hinge(x)[1] * self.cell_scale[:, None]
+        G = np.concatenate([-e, e, hinge[:, 0:3], hinge[:, 3:6], hinge[:, 6:9], hinge[:, 9:12]])
+        if self.slot_free is not None:
+            G[~self.slot_free] = 0.0
+        return G
+
+    def normal_matrix(self, G, mu, chunk=1 << 16):
+        """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions)."""
+        flat = G
+        products = np.empty(len(self.pair_first))
+        for start in range(0, len(products), chunk):
+            sl = slice(start, start + chunk)
+            products[sl] = np.einsum("ij,ij->i", flat[self.pair_first[sl]], flat[self.pair_second[sl]])
+        ab = np.bincount(self.pair_target, weights=products, minlength=(self.band + 1) * self.count)
+        ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
+        ab[self.band] += mu
+        return ab
+
+    def transpose_times(self, G, y):
+        """J^T y as (particles, 3)."""
+        weight = y[self.slot_condition]
+        return np.column_stack([np.bincount(self.slot_vertex, weights=G[:, k] * weight, minlength=self.n_points)
+                                for k in range(3)])
+
+    def jacobian(self, x):
+        """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
+        import scipy.sparse
+
+        G = self.gradients(x)
+        rows = np.repeat(self.slot_condition, 3)
+        cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
+        return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
 
 
 class NormalEquations:
     """Banded Cholesky factor of J J^T + mu I, reused for several right-hand sides."""
 
-    def __init__(self, J, mu):
-        A = (J @ J.T).tocoo()
-        upper = A.col >= A.row
-        rows, cols, vals = A.row[upper], A.col[upper], A.data[upper]
-        u = int((cols - rows).max()) if len(rows) else 0
-        ab = np.zeros((u + 1, A.shape[0]))
-        ab[u + rows - cols, cols] = vals
-        ab[u] += mu
-        self.J = J
-        self.factor = scipy.linalg.cholesky_banded(ab, lower=False, check_finite=False)
+    def __init__(self, conditions, G, mu):
+        self.conditions, self.G = conditions, G
+        ab = conditions.normal_matrix(G, mu)
+        self.factor = scipy.linalg.cholesky_banded(ab, lower=False, overwrite_ab=True, check_finite=False)
 
     def step(self, r):
         """Minimum-norm correction -J^T (J J^T + mu I)^-1 r, as (n, 3)."""
         y = scipy.linalg.cho_solve_banded((self.factor, False), r, check_finite=False)
-        return -(self.J.T @ y).reshape(-1, 3)
+        return -self.conditions.transpose_times(self.G, y)
 
 
-def _factor(J, mu):
+def _factor(conditions, G, mu):
     try:
-        return NormalEquations(J, mu)
+        return NormalEquations(conditions, G, mu)
     except (np.linalg.LinAlgError, ValueError):
         return None
 
@@ -221,9 +285,10 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
         if stage_iterations is not None and done >= stage_iterations:
             return x, STAGE_FAILED
         done += 1
-        J = conditions.jacobian(x)
+        normal = None  # let the last factor go before the next is built
+        G = conditions.gradients(x)
         for _ in range(max_tries):
-            normal = _factor(J, mu)
+            normal = _factor(conditions, G, mu)
             if normal is None:
                 mu = max(mu * 10.0, 1e-12)
                 continue
