@@ -58,6 +58,9 @@ class FoldResult:
     angles: np.ndarray
     reversed: list
     tolerance: object
+    #: Smallest strain the coordinates can express: a drawing far from the
+    #: origin stores its points to about 1e-16 of their distance from it.
+    strain_floor: float = 0.0
 
     @property
     def springs(self):
@@ -183,6 +186,10 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     reversed_curves, tolerance = drawing.reversed, drawing.tolerance
     del drawing  # the dense edge samples are not needed past the division
     angles = _angles_for(network, angle)
+    # Relaxed in coordinates near the origin, the result is handed back at the
+    # drawing's place, where doubles resolve lengths only to eps * |x|.
+    magnitude = float(np.abs(network.vertices_xyz + shift).max())
+    strain_floor = 8.0 * np.finfo(float).eps * magnitude / float(network.edges_restlength.min())
     start = folding.fold_start(network, angles)
     if np.all(angles == 0):
         solve = None
@@ -211,4 +218,5 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
         angles=angles,
         reversed=reversed_curves,
         tolerance=tolerance,
+        strain_floor=strain_floor,
     )

@@ -148,6 +148,7 @@ def cmd_fold(args, stdout, stderr, stdin=None):
     written = []
     for role, index, points in output_polylines(run, emit):
         text = user_text(run, role, index, run_name)
+        text["curvedit.units"] = document.unit_system
         written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {index}", text))
     if args.in_place:
         shutil.copy2(source, source.with_name(source.name + ".bak"))
@@ -155,7 +156,8 @@ def cmd_fold(args, stdout, stderr, stdin=None):
 
     info = summary(run)
     if args.json:
-        info.update(input=str(source), output=str(output), layer=f"CURVED.IT::{run_name}",
+        info.update(input=str(source), output=str(output), units=document.unit_system,
+                    absolute_tolerance=document.absolute_tolerance, layer=f"CURVED.IT::{run_name}",
                     objects_written=len(written), warnings=run.warnings)
         stdout.write(json.dumps(info, indent=2) + "\n")
     else:

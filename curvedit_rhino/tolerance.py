@@ -50,9 +50,14 @@ class Tolerance:
 
     @property
     def planarity(self) -> float:
-        """Largest distance from the drawing's plane that still counts as in it."""
-        absolute = self.absolute if self.absolute is not None else 0.0
-        return max(absolute, 1e-6 * self.size)
+        """Largest distance from the drawing's plane that still counts as in it.
+
+        The document's absolute tolerance where there is one (never below what
+        doubles resolve at this size), else 1e-6 of the size.
+        """
+        if self.absolute is None:
+            return 1e-6 * self.size
+        return max(self.absolute, 1e-9 * self.size)
 
     @property
     def sampling(self) -> float:

@@ -7,6 +7,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 SAMPLES = ROOT / "samples_3dm"
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE / "stability"))
 
 
 def pytest_addoption(parser):

@@ -101,7 +101,18 @@ def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absol
         names=[c.label for c in inputs.curves],
     )
     run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result)
-    mean = result.crease_angle[1]
+    if result.strain_floor > tol:
+        run.warnings.append(
+            f"the drawing lies {np.abs(result.positions).max():.3g} units from the origin, where coordinates "
+            f"resolve a strain of about {result.strain_floor:.1g} only: the result's max strain is "
+            f"{result.max_strain:.2g} (tolerance {tol:g}); move the drawing nearer the origin for more"
+        )
+    low, mean, high = result.crease_angle
+    if max(abs(low), abs(high)) > 180.0:
+        run.warnings.append(
+            f"the crease folds past 180 degrees in places (min {low:.4g}, max {high:.4g}): "
+            "the sheets pass through each other there"
+        )
     if inputs.angle != 0 and abs(mean - inputs.angle) > ANGLE_WARNING_FRACTION * abs(inputs.angle):
         run.warnings.append(
             f"the fold did not hold: requested {inputs.angle:g} degrees, the relaxed crease reached "
