@@ -14,15 +14,13 @@ import numpy as np
 
 from .errors import CurveditError, InputError
 from .files import atomic_path
+from .sampling import sample_by_evaluation
 from .tolerance import Tolerance
 
 try:
     import rhino3dm
 except ImportError as exc:  # pragma: no cover - rhino3dm is a dependency
     raise CurveditError("rhino3dm is not installed: pip install rhino3dm") from exc
-
-#: Most samples taken of one curve while refining.
-MAX_SAMPLES = 2_000_000
 
 LAYER_NAME = "CURVED.IT"
 
@@ -232,10 +230,10 @@ def _kind(obj):
 def sample_curve(curve, tolerance, label="curve"):
     """Dense points of a rhino3dm curve, within ``tolerance.sampling`` of it.
 
-    Every curve type rhino3dm reads: PolylineCurve and LineCurve give their
-    vertices; PolyCurve its segments in turn; NURBS and arcs are sampled span
-    by span (so kinks at knots are vertices) and refined until the midpoint of
-    every chord lies within the sampling tolerance of the curve.
+    Every curve type rhino3dm reads, through ``PointAt`` and ``Domain`` alone
+    (see :mod:`curvedit_rhino.sampling`), so that the Rhino button, which
+    samples RhinoCommon curves the same way, sees the same points. A PolyCurve
+    with gaps between its segments is refused.
 
     Returns
     -------
@@ -246,53 +244,10 @@ def sample_curve(curve, tolerance, label="curve"):
             raise InputError(f"{label}: an empty PolyCurve")
         if curve.HasGap:
             raise InputError(f"{label}: is a PolyCurve with gaps between its segments")
-        parts = [sample_curve(curve.SegmentCurve(i), tolerance, label) for i in range(curve.SegmentCount)]
-        return np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
-    if isinstance(curve, rhino3dm.PolylineCurve):
-        return np.array([_xyz(curve.Point(i)) for i in range(curve.PointCount)])
-    if isinstance(curve, rhino3dm.LineCurve):
-        return np.array([_xyz(curve.PointAtStart), _xyz(curve.PointAtEnd)])
-    if not curve.IsValid:
-        raise InputError(f"{label}: is not a valid curve")
+    # No IsValid test: openNURBS calls a polyline with a repeated point invalid,
+    # yet it samples fine; zero length and non-finite points are caught later.
     domain = curve.Domain
-    t0, t1 = float(domain.T0), float(domain.T1)
-    if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
-        raise InputError(f"{label}: has an empty parameter domain")
-    breaks = _span_breaks(curve, t0, t1)
-    per_span = 8
-    target = tolerance.sampling
-    while True:
-        params = np.concatenate(
-            [np.linspace(a, b, per_span, endpoint=False) for a, b in zip(breaks[:-1], breaks[1:])] + [[t1]]
-        )
-        points = np.array([_xyz(curve.PointAt(t)) for t in params])
-        middles = np.array([_xyz(curve.PointAt(t)) for t in 0.5 * (params[:-1] + params[1:])])
-        deviation = np.linalg.norm(middles - 0.5 * (points[:-1] + points[1:]), axis=1).max()
-        if deviation <= target or 2 * len(params) > MAX_SAMPLES:
-            # Keep the midpoints too: they are exact points of the curve.
-            dense = np.empty((2 * len(points) - 1, 3))
-            dense[0::2], dense[1::2] = points, middles
-            if not np.all(np.isfinite(dense)):
-                raise InputError(f"{label}: evaluates to points that are not finite")
-            return dense
-        # Chord error falls as h^2: jump to the spacing the target needs.
-        factor = int(np.clip(np.ceil(np.sqrt(deviation / target)), 2, 64))
-        per_span *= factor
-
-
-def _span_breaks(curve, t0, t1):
-    nurbs = curve if isinstance(curve, rhino3dm.NurbsCurve) else None
-    if nurbs is None and not isinstance(curve, rhino3dm.ArcCurve):
-        nurbs = curve.ToNurbsCurve()
-    if nurbs is None:
-        return np.array([t0, t1])
-    knots = np.array([nurbs.Knots[i] for i in range(len(nurbs.Knots))], dtype=float)
-    if nurbs is not curve:
-        # Knots of a converted curve live in its own domain: map them back.
-        d = nurbs.Domain
-        knots = t0 + (knots - d.T0) * (t1 - t0) / (d.T1 - d.T0)
-    inner = np.unique(knots[(knots > t0) & (knots < t1)])
-    return np.concatenate([[t0], inner, [t1]])
+    return sample_by_evaluation(curve.PointAt, float(domain.T0), float(domain.T1), tolerance.sampling, label=label)
 
 
 def _xyz(point):
