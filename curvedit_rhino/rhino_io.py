@@ -14,8 +14,7 @@ import numpy as np
 
 from .errors import CurveditError, InputError
 from .files import atomic_path
-from .sampling import sample_by_evaluation
-from .tolerance import Tolerance
+from . import sampling
 
 try:
     import rhino3dm
@@ -151,7 +150,7 @@ class Document:
         key = str(obj.Attributes.Id)
         if key not in self._samples:
             label = f"curve #{number}" + (f" '{obj.Attributes.Name}'" if obj.Attributes.Name else "")
-            self._samples[key] = sample_curve(obj.Geometry, self.tolerance_for(obj.Geometry), label)
+            self._samples[key] = sample_curve(obj.Geometry, self.absolute_tolerance, label)
         return CurveObject(
             id=key,
             name=obj.Attributes.Name or "",
@@ -159,13 +158,6 @@ class Document:
             points=self._samples[key],
             user_text=dict(obj.Attributes.GetUserStrings()),
         )
-
-    def tolerance_for(self, curve):
-        box = curve.GetBoundingBox()
-        diagonal = np.linalg.norm(
-            [box.Max.X - box.Min.X, box.Max.Y - box.Min.Y, box.Max.Z - box.Min.Z]
-        )
-        return Tolerance(size=float(diagonal) if diagonal > 0 else 1.0, absolute=self.absolute_tolerance)
 
     def folded_runs(self):
         """Rows written by curvedit, per run: {run name: (rows, columns, 3) float}."""
@@ -227,17 +219,12 @@ def _kind(obj):
     return type(obj.Geometry).__name__
 
 
-def sample_curve(curve, tolerance, label="curve"):
-    """Dense points of a rhino3dm curve, within ``tolerance.sampling`` of it.
+def sample_curve(curve, absolute_tolerance=None, label="curve"):
+    """Dense points of a rhino3dm curve (see :func:`curvedit_rhino.sampling.sample_curve`).
 
-    Every curve type rhino3dm reads, through ``PointAt`` and ``Domain`` alone
-    (see :mod:`curvedit_rhino.sampling`), so that the Rhino button, which
-    samples RhinoCommon curves the same way, sees the same points. A PolyCurve
-    with gaps between its segments is refused.
-
-    Returns
-    -------
-    (k, 3) float
+    Every curve type rhino3dm reads, through ``PointAt`` and ``Domain`` alone,
+    so that the Rhino button, which samples RhinoCommon curves the same way,
+    sees the same points. A PolyCurve with gaps between its segments is refused.
     """
     if isinstance(curve, rhino3dm.PolyCurve):
         if curve.SegmentCount == 0:
@@ -246,8 +233,7 @@ def sample_curve(curve, tolerance, label="curve"):
             raise InputError(f"{label}: is a PolyCurve with gaps between its segments")
     # No IsValid test: openNURBS calls a polyline with a repeated point invalid,
     # yet it samples fine; zero length and non-finite points are caught later.
-    domain = curve.Domain
-    return sample_by_evaluation(curve.PointAt, float(domain.T0), float(domain.T1), tolerance.sampling, label=label)
+    return sampling.sample_curve(curve, absolute_tolerance, label)
 
 
 def _xyz(point):

@@ -61,3 +61,26 @@ def sample_by_evaluation(point_at, t0, t1, tolerance, *, initial=256, label="cur
     if not np.all(np.isfinite(points)):
         raise InputError(f"{label}: evaluates to points that are not finite")
     return points
+
+
+def sample_curve(curve, absolute_tolerance=None, label="curve"):
+    """Dense samples of a rhino3dm or RhinoCommon curve, through PointAt and Domain.
+
+    The curve's size, for the sampling tolerance, comes from a first coarse
+    set of its points (neither library's bounding box is needed).
+
+    Returns
+    -------
+    (k, 3) float
+    """
+    from .tolerance import Tolerance
+
+    domain = curve.Domain
+    t0, t1 = float(domain.T0), float(domain.T1)
+    if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
+        raise InputError(f"{label}: has an empty parameter domain")
+    coarse = np.array([_xyz(curve.PointAt(float(t))) for t in np.linspace(t0, t1, 65)])
+    if not np.all(np.isfinite(coarse)):
+        raise InputError(f"{label}: evaluates to points that are not finite")
+    tolerance = Tolerance.of_points(coarse, absolute=absolute_tolerance)
+    return sample_by_evaluation(curve.PointAt, t0, t1, tolerance.sampling, label=label)

@@ -1,0 +1,146 @@
+"""The Rhino button: the fold command through Rhino's own prompts.
+
+``toolbar/curvedit_button.py`` calls :func:`run_button` with Rhino's
+``rhinoscriptsyntax`` and ``scriptcontext``. This module imports neither (nor
+rhino3dm): it receives them, so the same code runs in Rhino 8 and, in the
+tests, against a stand-in backed by a rhino3dm document.
+
+Of rhinoscriptsyntax it uses GetObject, GetInteger, GetReal, coercecurve,
+AddPolyline, AddLayer, IsLayer, ObjectLayer, ObjectName, SetUserText,
+EnableRedraw, Redraw, Prompt and MessageBox; of scriptcontext, ``doc`` (its
+tolerance and undo record) and ``sticky``; of a curve, PointAt and Domain.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import sampling
+from .commands.fold import (
+    DEFAULT_ANGLE,
+    DEFAULT_DIVISIONS,
+    ask_inputs,
+    output_polylines,
+    run_fold,
+    user_text,
+)
+from .errors import CancelledError, InputError
+from .prompts import Prompt
+
+CURVE_FILTER = 4  # rhinoscriptsyntax.filter.curve
+LAYER_NAME = "CURVED.IT"
+STICKY = {"divisions": "curvedit.divisions", "angle": "curvedit.angle"}
+RHINO_SUCCESS, RHINO_CANCEL = 0, 1
+
+
+@dataclass
+class PickedCurve:
+    id: str
+    name: str
+    points: object
+
+    @property
+    def label(self):
+        return f"curve '{self.name}' ({self.id})" if self.name else f"curve {self.id}"
+
+
+class RhinoPrompt(Prompt):
+    """The prompt sequence through rhinoscriptsyntax; Escape (None) cancels.
+
+    The division count and the angle default to the last answers, kept in
+    ``scriptcontext.sticky`` between runs.
+    """
+
+    def __init__(self, rs, sc):
+        self.rs, self.sc = rs, sc
+        self.tolerance = float(sc.doc.ModelAbsoluteTolerance)
+
+    def get_curve(self, key, message):
+        """Pick a curve; a closed or unusable one is refused and asked for again."""
+        while True:
+            picked = self.rs.GetObject(message, CURVE_FILTER)
+            if picked is None:
+                raise CancelledError("cancelled")
+            curve = self.rs.coercecurve(picked)
+            name = self.rs.ObjectName(picked) or ""
+            label = f"curve '{name}'" if name else f"curve {picked}"
+            try:
+                if curve.IsClosed:
+                    raise InputError(f"{label}: is closed; curved folding needs open curves")
+                points = sampling.sample_curve(curve, self.tolerance, label)
+            except InputError as error:
+                self.rs.MessageBox(f"CURVED.IT: {error}")
+                continue
+            return PickedCurve(id=str(picked), name=name, points=points)
+
+    def _sticky(self, key, default):
+        return self.sc.sticky.get(STICKY[key], default)
+
+    def get_integer(self, key, message, default, minimum, maximum):
+        value = self.rs.GetInteger(message, self._sticky(key, default), minimum, maximum)
+        if value is None:
+            raise CancelledError("cancelled")
+        self.sc.sticky[STICKY[key]] = int(value)
+        return int(value)
+
+    def get_real(self, key, message, default, minimum, maximum):
+        value = self.rs.GetReal(message, self._sticky(key, default), minimum, maximum)
+        if value is None:
+            raise CancelledError("cancelled")
+        self.sc.sticky[STICKY[key]] = float(value)
+        return float(value)
+
+
+def next_run_layer(rs):
+    """Create ``CURVED.IT::run N`` (N one past the last) and return its full name."""
+    if not rs.IsLayer(LAYER_NAME):
+        rs.AddLayer(LAYER_NAME)
+    n = 1
+    while rs.IsLayer(f"{LAYER_NAME}::run {n}"):
+        n += 1
+    return rs.AddLayer(f"run {n}", parent=LAYER_NAME), f"run {n}"
+
+
+def add_result(rs, sc, run):
+    """Add the folded polylines in one undo record; returns their ids."""
+    undo = sc.doc.BeginUndoRecord("CURVED.IT fold")
+    rs.EnableRedraw(False)
+    try:
+        layer, run_name = next_run_layer(rs)
+        ids = []
+        for role, index, points in output_polylines(run):
+            object_id = rs.AddPolyline([[float(v) for v in p] for p in points])
+            rs.ObjectLayer(object_id, layer)
+            rs.ObjectName(object_id, f"CURVED.IT {role} {index}")
+            for key, value in user_text(run, role, index, run_name).items():
+                rs.SetUserText(object_id, key, value)
+            ids.append(object_id)
+    finally:
+        sc.doc.EndUndoRecord(undo)
+        rs.EnableRedraw(True)
+        rs.Redraw()
+    return ids
+
+
+def run_button(rs, sc):
+    """The CURVED.IT button. Returns 0 when it added the fold, 1 when cancelled or refused."""
+    try:
+        inputs = ask_inputs(RhinoPrompt(rs, sc))
+        run = run_fold(inputs, absolute_tolerance=float(sc.doc.ModelAbsoluteTolerance))
+    except CancelledError:
+        return RHINO_CANCEL
+    except InputError as error:
+        rs.MessageBox(f"CURVED.IT: {error}")
+        return RHINO_CANCEL
+    if not run.converged:
+        rs.MessageBox(f"CURVED.IT: {run.result.solve.message}; nothing added.")
+        return RHINO_CANCEL
+    ids = add_result(rs, sc, run)
+    for warning in run.warnings:
+        rs.MessageBox(f"CURVED.IT: {warning}")
+    low, mean, high = run.result.crease_angle
+    rs.Prompt(f"CURVED.IT: added {len(ids)} curves; max strain {run.result.max_strain:.1e}; "
+              f"crease angle {low:.4g} / {mean:.4g} / {high:.4g} degrees")
+    return RHINO_SUCCESS
+
+
+__all__ = ["run_button", "RhinoPrompt", "add_result", "DEFAULT_DIVISIONS", "DEFAULT_ANGLE"]
