@@ -81,6 +81,26 @@ def build_parser():
     report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
     report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
 
+    batch = sub.add_parser(
+        "batch",
+        help="fold every setup of many .3dm files, in parallel",
+        description=(
+            "PATH is a file, a folder (searched recursively) or a glob. A drawing names its curves edge1, fold, "
+            "edge2 (or sets user text curvedit.role); several setups by suffix (edge1.2, fold.2, edge2.2), "
+            "user text curvedit.setup, or groups. Divisions and angle come from the fold curve's user text "
+            "curvedit.divisions and curvedit.angle, else from the options. Exit code 0 when every setup "
+            "succeeded, 1 when any failed, 2 for bad arguments."
+        ),
+    )
+    batch.add_argument("paths", nargs="+", metavar="PATH")
+    batch.add_argument("-o", "--output", metavar="OUTDIR", required=True,
+                       help="folder for the folded drawings and batch-report.json/.md")
+    batch.add_argument("--jobs", metavar="N", help="parallel processes (default: the number of cores)")
+    batch.add_argument("--divisions", metavar="N", help="division count where a drawing gives none (default 20)")
+    batch.add_argument("--angle", metavar="DEG", help="fold angle where a drawing gives none (default 60)")
+    _add_solver(batch)
+    batch.add_argument("--force", action="store_true", help="rerun files whose output is newer than the input")
+
     preview = sub.add_parser(
         "preview",
         help="render the folded networks of a .3dm to a PNG (needs matplotlib)",
@@ -200,7 +220,27 @@ def cmd_preview(args, stdout, stderr, stdin=None):
     return EXIT_OK
 
 
-COMMANDS = {"fold": cmd_fold, "report": cmd_report, "preview": cmd_preview}
+def cmd_batch(args, stdout, stderr, stdin=None):
+    from .commands.batch import run_batch
+    from .commands.fold import max_divisions
+    from .prompts import parse_integer, parse_real
+
+    jobs = parse_integer(args.jobs, "--jobs", 1, 1024) if args.jobs is not None else (os.cpu_count() or 1)
+    divisions = None if args.divisions is None else parse_integer(args.divisions, "--divisions", 1, max_divisions())
+    angle = None if args.angle is None else parse_real(args.angle, "--angle", -180.0, 180.0)
+    rows, totals = run_batch(
+        args.paths, args.output, jobs=jobs, divisions=divisions, angle=angle, solver=args.solver,
+        tol=_positive_float(args.tol, "--tol"), max_seconds=_positive_float(args.max_seconds, "--max-seconds"),
+        force=args.force, log=stderr,
+    )
+    stderr.write(
+        f"curvedit: batch: {totals['files']} files, {totals['setups']} setups: {totals['ok']} ok, "
+        f"{totals['failed']} failed, {totals['skipped']} skipped; report in {Path(args.output) / 'batch-report.md'}\n"
+    )
+    return EXIT_OK if totals["failed"] == 0 else EXIT_FAILED
+
+
+COMMANDS = {"fold": cmd_fold, "report": cmd_report, "preview": cmd_preview, "batch": cmd_batch}
 
 
 def main(argv=None, stdout=None, stderr=None, stdin=None):
