@@ -154,7 +154,8 @@ def _angles_for(network, angle):
 
 
 def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None, max_seconds=None,
-                   max_iterations=None, absolute_tolerance=None, names=None, fixed=None, **solver_options):
+                   max_iterations=None, absolute_tolerance=None, names=None, fixed=None, hold_angle=False,
+                   **solver_options):
     """Fold a sheet along curves (CURVED.IT, paper 3.3).
 
     Parameters
@@ -171,6 +172,9 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     max_seconds, max_iterations : caps; default per solver.
     absolute_tolerance : float, optional
         The document's absolute tolerance, in the curves' units.
+    hold_angle : bool
+        Keep each crease's mean dihedral angle at its requested value while
+        relaxing: this fixes the form (the network is otherwise a mechanism).
 
     Returns
     -------
@@ -197,6 +201,8 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     else:
         module = get_solver(solver)
         problem = FoldProblem(network=network, start=start, angles=angles, fixed=fixed)
+        if hold_angle:
+            solver_options["hold_angle"] = True
         solve = module.solve(
             problem,
             tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),

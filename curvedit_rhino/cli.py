@@ -31,10 +31,13 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_selection(p):
     p.add_argument("--edge1", metavar="SEL", help="edge curve (curve1): object name, id, or #k (k-th curve)")
-    p.add_argument("--fold", metavar="SEL", help="fold curve (curve2)")
+    p.add_argument("--fold", metavar="SEL", action="append",
+                   help="fold curve (curve2); give it once per fold, in order, for several folds")
     p.add_argument("--edge2", metavar="SEL", help="edge curve (curve3)")
     p.add_argument("--divisions", metavar="N", help="division count (default 20)")
-    p.add_argument("--angle", metavar="DEG", help="fold angle in degrees, -180 to 180 (default 60)")
+    p.add_argument("--angle", metavar="DEG",
+                   help="fold angle in degrees, -180 to 180 (default 60); several folds: one value or one each, "
+                        "comma-separated (60,-45)")
 
 
 def _add_solver(p, many=False):
@@ -65,6 +68,8 @@ def build_parser():
     fold.add_argument("--in-place", action="store_true", help="write into INPUT.3dm, keeping INPUT.3dm.bak")
     _add_selection(fold)
     _add_solver(fold)
+    fold.add_argument("--hold-angle", action="store_true",
+                      help="keep each crease's mean angle at the requested one while relaxing (fixes the form)")
     fold.add_argument("--emit", metavar="LIST", help="what to write: rows,columns,diagonals (default rows,columns)")
     fold.add_argument("--keep-unconverged", action="store_true",
                       help="write an unconverged result anyway, flagged in its user text")
@@ -132,8 +137,10 @@ def _open_inputs(args, stdin=None, stderr=None):
     from .rhino_io import Document
 
     document = Document(args.input)
-    preset = {"edge1": args.edge1, "fold": args.fold, "edge2": args.edge2,
+    folds = args.fold or []
+    preset = {"edge1": args.edge1, "fold": folds[0] if folds else None, "edge2": args.edge2,
               "divisions": args.divisions, "angle": args.angle}
+    preset.update({f"fold{i}": sel for i, sel in enumerate(folds[1:], start=2)})
     if document.curve_count() < 3:
         raise InputError(f"{args.input}: has {document.curve_count()} curves; a fold needs three")
     prompt = HeadlessPrompt(document.find, preset, stdin=stdin, stderr=stderr)
@@ -158,7 +165,7 @@ def cmd_fold(args, stdout, stderr, stdin=None):
 
     document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
     run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
-                   absolute_tolerance=document.absolute_tolerance)
+                   absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle)
     for warning in run.warnings:
         stderr.write(f"curvedit: warning: {warning}\n")
     if not run.converged and not args.keep_unconverged:

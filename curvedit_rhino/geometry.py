@@ -308,3 +308,37 @@ def _segment_distance_2d(p0, p1, q0, q1):
         ]
     )
     return np.where(crossing, 0.0, dist)
+
+
+def dihedral(a, d, b, c, gradient=True):
+    """Signed dihedral angle about the edge a-d of triangles (b, a, d) and (c, d, a).
+
+    Zero where the two triangles lie flat, side by side (b and c on opposite
+    sides of the edge); the gradient is that of Tamstorf & Grinspun (2013).
+
+    Parameters
+    ----------
+    a, d, b, c : (n, 3) float
+
+    Returns
+    -------
+    angle : (n,) float
+        Radians, in (-pi, pi].
+    gradients : tuple of four (n, 3) float, or None
+        d angle / d a, d b, d c, d d.
+    """
+    e = d - a
+    length = np.linalg.norm(e, axis=1)
+    unit = e / length[:, None]
+    n1 = cross(a - b, d - b)
+    n2 = cross(d - c, a - c)
+    angle = np.arctan2(np.einsum("ij,ij->i", cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
+    if not gradient:
+        return angle, None
+    w1 = n1 / np.einsum("ij,ij->i", n1, n1)[:, None]
+    w2 = n2 / np.einsum("ij,ij->i", n2, n2)[:, None]
+    gb = -length[:, None] * w1
+    gc = -length[:, None] * w2
+    ga = np.einsum("ij,ij->i", d - b, unit)[:, None] * w1 + np.einsum("ij,ij->i", d - c, unit)[:, None] * w2
+    gd = np.einsum("ij,ij->i", b - a, unit)[:, None] * w1 + np.einsum("ij,ij->i", c - a, unit)[:, None] * w2
+    return angle, (ga, gb, gc, gd)

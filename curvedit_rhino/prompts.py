@@ -24,6 +24,23 @@ from .errors import CancelledError, InputError
 class Prompt:
     """Interface of a prompt. Each method returns the answer or raises CancelledError."""
 
+    #: Whether the prompt asks for further fold curves after the first (a
+    #: person at a terminal can press Enter to stop; scripted answers and the
+    #: Rhino button keep the paper's three-curve sequence).
+    offers_more_folds = False
+
+    def has_answer(self, key):
+        """Whether an answer for ``key`` was given in advance (a flag)."""
+        return False
+
+    def get_curve_or_enter(self, key, message):  # pragma: no cover - interface
+        """A curve, or None when the user just presses Enter."""
+        raise NotImplementedError
+
+    def get_reals(self, key, message, default, minimum, maximum, count):
+        """One number for all, or ``count`` comma-separated numbers."""
+        return [self.get_real(key, message, default, minimum, maximum)] * count
+
     def get_curve(self, key, message):  # pragma: no cover - interface
         raise NotImplementedError
 
@@ -42,6 +59,15 @@ def parse_integer(text, what, minimum, maximum):
     if not minimum <= value <= maximum:
         raise InputError(f"{what} {value}: must be from {minimum} to {maximum}")
     return value
+
+
+def parse_reals(text, what, minimum, maximum, count):
+    """``60`` or ``60,-45``: one value for all, or ``count`` values."""
+    parts = [p for p in str(text).split(",")]
+    if len(parts) not in (1, count):
+        raise InputError(f"{what} {text.strip()!r}: give one value or {count}, comma-separated")
+    values = [parse_real(p, what, minimum, maximum) for p in parts]
+    return values * count if len(values) == 1 else values
 
 
 def parse_real(text, what, minimum, maximum):
@@ -80,9 +106,13 @@ class HeadlessPrompt(Prompt):
             isatty = getattr(self.stdin, "isatty", None)
             interactive = bool(isatty and isatty())
         self.interactive = interactive
+        self.offers_more_folds = interactive
         self.transcript = []
 
-    def _ask(self, key, message, parse, default=None):
+    def has_answer(self, key):
+        return key in self.preset
+
+    def _ask(self, key, message, parse, default=None, empty=None):
         if key in self.preset:
             return parse(str(self.preset[key]))
         if isinstance(default, float):
@@ -101,6 +131,8 @@ class HeadlessPrompt(Prompt):
             text = line.rstrip("\r\n")
             if not self.interactive:
                 self.stderr.write(text + "\n")  # echo, so a piped run reads like a session
+            if not text.strip() and empty is not None:
+                return empty()
             if not text.strip() and default is not None:
                 text = str(default)
             try:
@@ -115,6 +147,13 @@ class HeadlessPrompt(Prompt):
 
     def get_curve(self, key, message):
         return self._ask(key, message, self.resolve_curve)
+
+    def get_curve_or_enter(self, key, message):
+        return self._ask(key, message, self.resolve_curve, empty=lambda: None)
+
+    def get_reals(self, key, message, default, minimum, maximum, count):
+        what = message.lower()
+        return self._ask(key, message, lambda t: parse_reals(t, what, minimum, maximum, count), default)
 
     def get_integer(self, key, message, default, minimum, maximum):
         return self._ask(key, message, lambda t: parse_integer(t, message.split(" <")[0].lower(), minimum, maximum),

@@ -130,7 +130,8 @@ def write_report(inputs, *, solvers, out_dir, max_seconds, absolute_tolerance=No
     runs = run_solvers([c.points for c in inputs.curves], divisions=inputs.divisions, angle=inputs.angle,
                        solvers=names, max_seconds=max_seconds, absolute_tolerance=absolute_tolerance,
                        names=[c.label for c in inputs.curves])
-    heading = f"Error against run time: {inputs.divisions} divisions, fold angle {inputs.angle:g} degrees"
+    angles = ", ".join(f"{a:g}" for a in np.atleast_1d(inputs.angle))
+    heading = f"Error against run time: {inputs.divisions} divisions, fold angle {angles} degrees"
     paths = [out_dir / "error_vs_time.csv", out_dir / "report.md"]
     write_csv(runs, paths[0])
     write_markdown(error_table(runs), paths[1], heading)

@@ -164,6 +164,18 @@ def build():
     s.add(arc3((20, 0), (22, 2), (24, 0)), "unrelated arc", layer=other)
     made.append(s.save())
 
+    # Several folds in one network (edge1, fold, fold.2, ..., edge2): curved
+    # pleats of translated curves, which fold with alternating angles (the
+    # paper's grid of rigid cells admits little else with more than one fold).
+    s = Sample("multi_4curves")
+    for name, y in (("edge1", 0), ("fold", 3), ("fold.2", 6), ("edge2", 9)):
+        s.add(nurbs(bow(y, 1.5)), name)
+    made.append(s.save())
+    s = Sample("multi_5curves")
+    for name, y in (("edge1", 0), ("fold", 2.5), ("fold.2", 5), ("fold.3", 7.5), ("edge2", 10)):
+        s.add(nurbs(wave(y, 0.9)), name)
+    made.append(s.save())
+
     s = Sample("concentric_arcs")
     c = lambda radius: r.ArcCurve.CreateFromArc(r.Arc(P(0, 0), radius, math.radians(120)))  # noqa: E731
     s.curves(c(6.0), c(9.0), c(12.0))

@@ -78,8 +78,10 @@ def test_missing_curve_answer_is_an_error_not_a_default():
 
 def test_terminal_asks_again_and_ctrl_d_cancels():
     err = io.StringIO()
-    prompt = HeadlessPrompt(resolver(), stdin=io.StringIO("zz\na\nb\nc\nx\n7\n\n"), stderr=err, interactive=True)
+    # At a terminal the prompts go on after the first fold curve; Enter ends them.
+    prompt = HeadlessPrompt(resolver(), stdin=io.StringIO("zz\na\nb\n\nc\nx\n7\n\n"), stderr=err, interactive=True)
     inputs = ask_inputs(prompt)
+    assert "Select fold curve (curve3) or Enter for the last edge curve: " in err.getvalue()
     assert inputs.curves[0].name == "a" and inputs.divisions == 7 and inputs.angle == 60.0
     assert err.getvalue().count("Select edge curve (curve1)") == 2
     assert "'zz'" in err.getvalue() and "'x'" in err.getvalue()
@@ -105,3 +107,24 @@ def test_cli_flags_only(tmp_path, samples):
     code, stdout, stderr = run_cli("fold", samples / "fig10_b.3dm", "-o", tmp_path / "o.3dm", *FLAGS,
                                    "--divisions", "5", "--angle", "20")
     assert code == 0 and "Select" not in stderr and "Division" not in stderr
+
+
+def test_terminal_offers_further_fold_curves():
+    err = io.StringIO()
+    prompt = HeadlessPrompt(resolver(("a", "b", "c", "d", "e")), stdin=io.StringIO("a\nb\nc\nd\n\ne\n\n60,-45,30\n"),
+                            stderr=err, interactive=True)
+    inputs = ask_inputs(prompt)
+    assert [c.name for c in inputs.curves] == ["a", "b", "c", "d", "e"]
+    assert inputs.angle == [60.0, -45.0, 30.0]
+    text = err.getvalue()
+    for p in ["Select fold curve (curve3) or Enter", "Select fold curve (curve4) or Enter",
+              "Select fold curve (curve5) or Enter", "Select edge curve (curve5)"]:
+        assert p in text
+
+
+def test_repeated_fold_flags_need_no_prompts():
+    err = io.StringIO()
+    preset = {"edge1": "a", "fold": "b", "fold2": "c", "edge2": "d", "divisions": "4", "angle": "30"}
+    inputs = ask_inputs(HeadlessPrompt(resolver(("a", "b", "c", "d")), preset, stdin=io.StringIO(""), stderr=err))
+    assert [c.name for c in inputs.curves] == ["a", "b", "c", "d"] and inputs.angle == [30.0, 30.0]
+    assert err.getvalue() == ""

@@ -84,6 +84,14 @@ def find_setups(document):
         if not key and groups:
             key = f"group {groups[0]}"
         setups.setdefault(key, {}).setdefault(role, []).append(number)
+    # fold.2, fold.3 ... without an edge1.2 of their own are further folds of
+    # the main setup, in the order of their suffix.
+    main = setups.get("")
+    for key in sorted((k for k in setups if k.isdigit()), key=int):
+        roles = setups[key]
+        if main is not None and set(roles) == {"fold"}:
+            main.setdefault("more_folds", []).extend((int(key), n) for n in roles["fold"])
+            del setups[key]
     return setups
 
 
@@ -128,12 +136,16 @@ def process_file(path, out_path, options):
                 if len(roles.get(role, [])) != 1:
                     count = len(roles.get(role, []))
                     raise InputError(f"setup {_setup_name(key)!r}: has {count} curves for {role}, needs one")
-            curves = [document.find(f"#{roles[role][0]}") for role in ROLES]
+            more = [n for _, n in sorted(roles.get("more_folds", []))]
+            numbers = [roles["edge1"][0], roles["fold"][0], *more, roles["edge2"][0]]
+            curves = [document.find(f"#{n}") for n in numbers]
             fold_text = curves[1].user_text
             divisions = _value(fold_text.get("curvedit.divisions"), int, "curvedit.divisions",
                                options["divisions"] or DEFAULT_DIVISIONS)
-            angle = _value(fold_text.get("curvedit.angle"), float, "curvedit.angle",
-                           DEFAULT_ANGLE if options["angle"] is None else options["angle"])
+            fallback = DEFAULT_ANGLE if options["angle"] is None else options["angle"]
+            angles = [_value(c.user_text.get("curvedit.angle"), float, "curvedit.angle", fallback)
+                      for c in curves[1:-1]]
+            angle = angles[0] if len(angles) == 1 else angles
             if divisions < 1:
                 raise InputError(f"division count {divisions}: must be at least 1")
             row.update(divisions=divisions, angle=angle)
@@ -142,7 +154,8 @@ def process_file(path, out_path, options):
                            absolute_tolerance=document.absolute_tolerance)
             info = summary(run)
             row.update(converged=info["converged"], iterations=info["iterations"], max_strain=info["max_strain"],
-                       crease_angle=info["crease_angle"], warnings=run.warnings)
+                       crease_angle=info["crease_angle"], crease_angles=info["crease_angles"],
+                       folds=len(curves) - 2, warnings=run.warnings)
             if not run.converged:
                 raise CurveditError(run.result.solve.message)
             layer_index, run_name = document.run_layer()
@@ -261,7 +274,11 @@ def _note(row):
 
 def _markdown(rows, totals):
     def fmt(value, spec):
-        return "" if value is None else format(value, spec)
+        if value is None:
+            return ""
+        if isinstance(value, (list, tuple)):
+            return ",".join(format(v, spec) for v in value)
+        return format(value, spec)
 
     lines = ["# curvedit batch report", "",
              f"{totals['files']} files, {totals['setups']} setups: {totals['ok']} ok, {totals['failed']} failed, "

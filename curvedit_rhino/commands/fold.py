@@ -57,6 +57,7 @@ class FoldRun:
     solver: str
     tol: float
     result: object
+    hold_angle: bool = False
     warnings: list = field(default_factory=list)
 
     @property
@@ -64,8 +65,18 @@ class FoldRun:
         return self.result.converged
 
 
+def more_fold_prompt(k):
+    return f"Select fold curve (curve{k}) or Enter for the last edge curve"
+
+
 def ask_inputs(prompt, maximum_divisions=None):
     """The paper's prompt sequence; returns FoldInputs.
+
+    Edge curve, fold curve, edge curve, division count, fold angle. With more
+    than one fold curve (``--fold`` given once per fold, or at a terminal,
+    where the prompts go on after the first fold curve until Enter), the
+    curves are edge1, the folds in order, edge2, and the angle may be one
+    value for all folds or one per fold, comma-separated.
 
     Raises
     ------
@@ -74,20 +85,43 @@ def ask_inputs(prompt, maximum_divisions=None):
     CancelledError
         The user cancelled.
     """
-    curves = []
-    for key, message in CURVE_PROMPTS:
-        curve = prompt.get_curve(key, message)
-        for other_key, other in zip((k for k, _ in CURVE_PROMPTS), curves):
+    keys, curves = [], []
+
+    def take(key, curve):
+        for other_key, other in zip(keys, curves):
             if other.id == curve.id:
-                raise InputError(f"{curve.label}: picked as both {other_key} and {key}; pick three different curves")
+                raise InputError(f"{curve.label}: picked as both {other_key} and {key}; pick different curves")
+        keys.append(key)
         curves.append(curve)
+
+    take("edge1", prompt.get_curve("edge1", CURVE_PROMPTS[0][1]))
+    take("fold", prompt.get_curve("fold", CURVE_PROMPTS[1][1]))
+    k = 3
+    while True:
+        key = f"fold{k - 1}"
+        if prompt.has_answer(key):
+            curve = prompt.get_curve(key, more_fold_prompt(k))
+        elif prompt.offers_more_folds and not prompt.has_answer("edge2"):
+            curve = prompt.get_curve_or_enter(key, more_fold_prompt(k))
+        else:
+            curve = None
+        if curve is None:
+            break
+        take(key, curve)
+        k += 1
+    take("edge2", prompt.get_curve("edge2", f"Select edge curve (curve{k})"))
     maximum = max_divisions() if maximum_divisions is None else maximum_divisions
     divisions = prompt.get_integer("divisions", DIVISIONS_PROMPT, DEFAULT_DIVISIONS, 1, maximum)
-    angle = prompt.get_real("angle", ANGLE_PROMPT, DEFAULT_ANGLE, -180.0, 180.0)
+    folds = len(curves) - 2
+    if folds == 1:
+        angle = prompt.get_real("angle", ANGLE_PROMPT, DEFAULT_ANGLE, -180.0, 180.0)
+    else:
+        angle = prompt.get_reals("angle", ANGLE_PROMPT, DEFAULT_ANGLE, -180.0, 180.0, folds)
     return FoldInputs(curves=curves, divisions=divisions, angle=angle)
 
 
-def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absolute_tolerance=None):
+def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absolute_tolerance=None,
+             hold_angle=False):
     """Fold the picked curves; returns FoldRun with warnings for the user."""
     tol = DEFAULT_TOLERANCE[solver] if tol is None else float(tol)
     result = fold_polylines(
@@ -99,39 +133,58 @@ def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absol
         max_seconds=max_seconds,
         absolute_tolerance=absolute_tolerance,
         names=[c.label for c in inputs.curves],
+        hold_angle=hold_angle,
     )
-    run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result)
+    run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result, hold_angle=hold_angle)
+    for k, ((low, mean, high), requested) in enumerate(zip(result.crease_summary, result.angles)):
+        if requested != 0 and abs(mean - requested) > ANGLE_WARNING_FRACTION * abs(requested):
+            which = f" (fold {k + 1})" if len(result.angles) > 1 else ""
+            run.warnings.append(
+                f"the fold did not hold{which}: requested {requested:g} degrees, the relaxed crease reached "
+                f"{mean:.3g} degrees on average (min {low:.3g}, max {high:.3g})"
+            )
     if result.strain_floor > tol:
         run.warnings.append(
             f"the drawing lies {np.abs(result.positions).max():.3g} units from the origin, where coordinates "
             f"resolve a strain of about {result.strain_floor:.1g} only: the result's max strain is "
             f"{result.max_strain:.2g} (tolerance {tol:g}); move the drawing nearer the origin for more"
         )
-    low, mean, high = result.crease_angle
+    low = min(c[0] for c in result.crease_summary)
+    high = max(c[2] for c in result.crease_summary)
     if max(abs(low), abs(high)) > 180.0:
         run.warnings.append(
             f"the crease folds past 180 degrees in places (min {low:.4g}, max {high:.4g}): "
             "the sheets pass through each other there"
         )
-    if inputs.angle != 0 and abs(mean - inputs.angle) > ANGLE_WARNING_FRACTION * abs(inputs.angle):
-        run.warnings.append(
-            f"the fold did not hold: requested {inputs.angle:g} degrees, the relaxed crease reached "
-            f"{mean:.3g} degrees on average (min {result.crease_angle[0]:.3g}, max {result.crease_angle[2]:.3g})"
-        )
     return run
 
 
+def _angles(inputs):
+    """The requested angle of each fold, as a list."""
+    if np.ndim(inputs.angle) == 0:
+        return [float(inputs.angle)] * (len(inputs.curves) - 2)
+    return [float(a) for a in inputs.angle]
+
+
 def summary(run):
-    """The run's parameters and results, as plain values (JSON, user text)."""
+    """The run's parameters and results, as plain values (JSON, user text).
+
+    ``fold``, ``angle`` and ``crease_angle`` are the first fold's; ``folds``,
+    ``angles`` and ``crease_angles`` list every fold, in order.
+    """
     r = run.result
     low, mean, high = r.crease_angle
+    angles = _angles(run.inputs)
     return {
         "edge1": run.inputs.curves[0].id,
         "fold": run.inputs.curves[1].id,
-        "edge2": run.inputs.curves[2].id,
+        "edge2": run.inputs.curves[-1].id,
+        "folds": [c.id for c in run.inputs.curves[1:-1]],
         "divisions": run.inputs.divisions,
-        "angle": run.inputs.angle,
+        "angle": angles[0],
+        "angles": angles,
         "solver": run.solver,
+        "hold_angle": run.hold_angle,
         "tolerance": run.tol,
         "converged": bool(r.converged),
         "stop_reason": r.stop_reason,
@@ -140,6 +193,7 @@ def summary(run):
         "max_strain": float(r.max_strain),
         "rms_strain": float(r.rms_strain),
         "crease_angle": {"min": low, "mean": mean, "max": high},
+        "crease_angles": [{"min": a, "mean": b, "max": c} for a, b, c in r.crease_summary],
     }
 
 
@@ -152,8 +206,9 @@ def user_text(run, role, index, run_name):
         "curvedit.run": run_name,
         "curvedit.version": __version__,
         "curvedit.divisions": str(s["divisions"]),
-        "curvedit.angle": f"{s['angle']:g}",
+        "curvedit.angle": ",".join(f"{a:g}" for a in s["angles"]),
         "curvedit.solver": s["solver"],
+        "curvedit.hold_angle": "true" if s["hold_angle"] else "false",
         "curvedit.tolerance": f"{s['tolerance']:g}",
         "curvedit.max_strain": f"{s['max_strain']:.6g}",
         "curvedit.rms_strain": f"{s['rms_strain']:.6g}",
@@ -165,6 +220,7 @@ def user_text(run, role, index, run_name):
         "curvedit.crease_angle_max": f"{s['crease_angle']['max']:.6g}",
         "curvedit.source_edge1": s["edge1"],
         "curvedit.source_fold": s["fold"],
+        "curvedit.source_folds": ",".join(s["folds"]),
         "curvedit.source_edge2": s["edge2"],
     }
 

@@ -36,7 +36,8 @@ import numpy as np
 import scipy.linalg
 
 from .. import fold as folding
-from ..geometry import cross
+from ..crease_hold import CreaseHold
+from ..panels import PanelFlatness
 from ..network import ANTIDIAGONAL
 from . import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED, Monitor
 
@@ -53,7 +54,7 @@ class Conditions:
     - held angles (optional): mean crease angle minus its target, radians.
     """
 
-    def __init__(self, network, fixed=None, held_angles=None):
+    def __init__(self, network, fixed=None, hold=None):
         self.network = network
         columns = network.grid_shape[1]
         keep = network.edges_kind != ANTIDIAGONAL
@@ -81,47 +82,39 @@ class Conditions:
                                              [self.row_cell] * 4).astype(np.int32)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
         self._pairs()
-        flat = network.vertices_xyz
-        a, b, c, d = (flat[self.cells[:, k]] for k in range(4))
-        diagonal = np.linalg.norm(d - a, axis=1)
-        height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal
-        height_c = np.linalg.norm(cross(c - a, d - a), axis=1) / diagonal
-        self.cell_scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
+        self.panels = PanelFlatness(network)
+        self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
         self.length_scale[self.row_len] = self.rest
         self.length_scale[self.row_cell] = self.cell_scale
-        self.held = held_angles
-
-    def _hinge(self, x, gradient=True):
-        """Dihedral angle of each cell about its diagonal a-d, and its gradient.
-
-        Triangles (b, a, d) and (c, d, a), normals n1 = (a - b) x (d - b) and
-        n2 = (d - c) x (a - c): equal on a flat cell (Tamstorf & Grinspun 2013).
-        """
-        a, b, c, d = (x[self.cells[:, k]] for k in range(4))
-        e = d - a
-        length = np.linalg.norm(e, axis=1)
-        unit = e / length[:, None]
-        n1 = cross(a - b, d - b)
-        n2 = cross(d - c, a - c)
-        angle = np.arctan2(np.einsum("ij,ij->i", cross(n1, n2), unit), np.einsum("ij,ij->i", n1, n2))
-        if not gradient:
-            return angle, None
-        w1 = n1 / np.einsum("ij,ij->i", n1, n1)[:, None]
-        w2 = n2 / np.einsum("ij,ij->i", n2, n2)[:, None]
-        gb = -length[:, None] * w1
-        gc = -length[:, None] * w2
-        ga = np.einsum("ij,ij->i", d - b, unit)[:, None] * w1 + np.einsum("ij,ij->i", d - c, unit)[:, None] * w2
-        gd = np.einsum("ij,ij->i", b - a, unit)[:, None] * w1 + np.einsum("ij,ij->i", c - a, unit)[:, None] * w2
-        return angle, np.concatenate([ga, gb, gc, gd], axis=1)
+        self.hold = hold
+        self.fixed = fixed if fixed is not None and np.any(fixed) else None
+        if hold is not None:
+            self.length_scale = np.concatenate([self.length_scale, hold.scale])
 
     def residual(self, x):
+        """Residuals: the banded conditions, then the held crease angles (if any)."""
         r = np.empty(self.count)
         e = x[self.edges[:, 1]] - x[self.edges[:, 0]]
         r[self.row_len] = (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
-        r[self.row_cell] = self._hinge(x, gradient=False)[0] * self.cell_scale
+        r[self.row_cell] = self.panels.residual(x)
+        if self.hold is not None:
+            r = np.concatenate([r, self.hold.residual(x)])
         return r
+
+    def hold_gradients(self, x):
+        """The held rows of J, one (n, 3) field per fold (zero on fixed particles)."""
+        fields = self.hold.gradients(x)
+        if self.fixed is not None:
+            for field in fields:
+                field[self.fixed] = 0.0
+        return fields
+
+    def times(self, G, field):
+        """J_band times a displacement field (n, 3): (conditions,) float."""
+        dots = np.einsum("ij,ij->i", G, field[self.slot_vertex])
+        return np.bincount(self.slot_condition, weights=dots, minlength=self.count)
 
     def _pairs(self):
         """Which gradient blocks meet in J J^T, and where in its band they go.
@@ -165,7 +158,7 @@ class Conditions:
     def gradients(self, x):
         """Rows of J, one 3-vector per slot, (slots, 3): d residual / d particle."""
         e = (x[self.edges[:, 1]] - x[self.edges[:, 0]]) / self.rest[:, None]
-        hinge = self._hinge(x)[1] * self.cell_scale[:, None]
+        hinge = self.panels.gradient_blocks(x)
         G = np.concatenate([-e, e, hinge[:, 0:3], hinge[:, 3:6], hinge[:, 6:9], hinge[:, 9:12]])
         if self.slot_free is not None:
             G[~self.slot_free] = 0.0
@@ -200,22 +193,44 @@ class Conditions:
 
 
 class NormalEquations:
-    """Banded Cholesky factor of J J^T + mu I, reused for several right-hand sides."""
+    """Factor of J J^T + mu I, reused for several right-hand sides.
 
-    def __init__(self, conditions, G, mu):
-        self.conditions, self.G = conditions, G
+    The banded part by banded Cholesky; the held crease rows (dense, one per
+    fold) by their Schur complement, so that the band stays a band.
+    """
+
+    def __init__(self, conditions, G, mu, H=None):
+        self.conditions, self.G, self.H = conditions, G, H
         ab = conditions.normal_matrix(G, mu)
         self.factor = scipy.linalg.cholesky_banded(ab, lower=False, overwrite_ab=True, check_finite=False)
+        if H:
+            B = np.column_stack([conditions.times(G, field) for field in H])
+            C = np.array([[np.sum(f * g) for g in H] for f in H]) + mu * np.eye(len(H))
+            self.B = B
+            self.W = scipy.linalg.cho_solve_banded((self.factor, False), B, check_finite=False)
+            self.schur = C - B.T @ self.W
+            if not np.all(np.isfinite(self.schur)) or np.linalg.cond(self.schur) > 1e14:
+                raise np.linalg.LinAlgError("held angle: singular Schur complement")
 
     def step(self, r):
         """Minimum-norm correction -J^T (J J^T + mu I)^-1 r, as (n, 3)."""
-        y = scipy.linalg.cho_solve_banded((self.factor, False), r, check_finite=False)
-        return -self.conditions.transpose_times(self.G, y)
+        conditions = self.conditions
+        if not self.H:
+            y = scipy.linalg.cho_solve_banded((self.factor, False), r, check_finite=False)
+            return -conditions.transpose_times(self.G, y)
+        r1, r2 = r[:conditions.count], r[conditions.count:]
+        z = scipy.linalg.cho_solve_banded((self.factor, False), r1, check_finite=False)
+        y2 = np.linalg.solve(self.schur, r2 - self.B.T @ z)
+        y1 = z - self.W @ y2
+        dx = conditions.transpose_times(self.G, y1)
+        for weight, field in zip(y2, self.H):
+            dx += weight * field
+        return -dx
 
 
-def _factor(conditions, G, mu):
+def _factor(conditions, G, mu, H=None):
     try:
-        return NormalEquations(conditions, G, mu)
+        return NormalEquations(conditions, G, mu, H)
     except (np.linalg.LinAlgError, ValueError):
         return None
 
@@ -277,7 +292,9 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
     mu = 0.0
     done = 0
     while True:
-        reason = monitor.check(x, final=final)
+        # With held angles, the answer must hold them too, not only the lengths.
+        held_ok = conditions.hold is None or np.abs(r[conditions.count:] / conditions.hold.scale).max() <= monitor.tol_strain
+        reason = monitor.check(x, final=final and held_ok)
         if reason is not None:
             return x, reason
         if not final and merit <= tol_merit:
@@ -287,8 +304,9 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
         done += 1
         normal = None  # let the last factor go before the next is built
         G = conditions.gradients(x)
+        H = conditions.hold_gradients(x) if conditions.hold is not None else None
         for _ in range(max_tries):
-            normal = _factor(conditions, G, mu)
+            normal = _factor(conditions, G, mu, H)
             if normal is None:
                 mu = max(mu * 10.0, 1e-12)
                 continue
@@ -309,7 +327,7 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
 
 
 def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0, min_step_degrees=1e-2,
-          stage_iterations=15):
+          stage_iterations=15, hold_angle=False):
     """Project the folded start onto the isometric configurations.
 
     The fold is followed from the flat sheet in steps (continuation): a
@@ -330,6 +348,10 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
         paper's network (both diagonals included) is below this.
     max_iterations, max_seconds : caps, over all steps.
     step_degrees, min_step_degrees : longest and shortest continuation step.
+    hold_angle : bool
+        Hold each crease's mean angle at its target (every step's share of
+        it, then the requested angle): the form is then fixed, not only
+        isometric. A path that cannot reach the angle is not converged.
 
     Returns
     -------
@@ -338,8 +360,9 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     network = problem.network
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
                       max_seconds=max_seconds)
-    conditions = Conditions(network, fixed=problem.fixed)
     angles = np.asarray(problem.angles, dtype=float)
+    hold = CreaseHold(network, angles) if hold_angle else None
+    conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
@@ -355,6 +378,8 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
                 trial = folding.refold(network, x_done, angles * target - reached)
             monitor.new_stage()
             monitor.on_target = target == 1.0
+            if hold is not None:
+                hold.targets = np.radians(angles * target)
             stages += 1
             x_new, status = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
                                     stage_iterations=stage_iterations, mu_limit=1e-2)
@@ -375,14 +400,23 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
                 reason, x_done = status, x_new
                 break
         x = x_done
-        if reason is None:
+        if hold is not None and done < 1.0 and reason is None:
+            # Holding the angle, the furthest form is not an answer.
+            reason = STALLED
+        elif reason is None:
             monitor.new_stage()
             monitor.on_target = True
+            if hold is not None:
+                hold.targets = np.radians(angles)
             x, reason = project(conditions, x, monitor, tol_merit=0.0, final=True)
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)
     message = ""
-    if done < 1.0 and largest > 0:
+    if done < 1.0 and largest > 0 and hold is not None:
+        reached = ", ".join(f"{a * done:.4g}" for a in angles)
+        message = (f"cannot fold: keeping every length, this network folds only to {reached} degrees of the "
+                   f"requested {', '.join(f'{a:g}' for a in angles)} (a limit of its mechanism)")
+    elif done < 1.0 and largest > 0:
         message = (f"{reason}: max strain {monitor.last:.3g}; the network folds only to {100 * done:.3g}% of the "
                    f"requested angle along its path ({stages} continuation steps, {cuts} cut short)")
     return monitor.result(x, reason, message=message, steps=stages, cuts=cuts, fraction=done)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from . import CONVERGED, Monitor
 
 
@@ -24,7 +25,7 @@ def stable_damping(network):
     return 0.5 / float(degree.max())
 
 
-def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None):
+def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None, hold_angle=False):
     """Relax by moving each particle along its springs' length defects.
 
     Parameters
@@ -40,6 +41,8 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, damping=None):
     -------
     SolveResult
     """
+    if hold_angle:
+        raise InputError("--hold-angle: the paper solver does not hold angles; use newton or dr")
     network = problem.network
     damping = stable_damping(network) if damping is None else float(damping)
     edges = network.edges_vertices

@@ -1,0 +1,69 @@
+"""The held angle: each crease's mean dihedral angle kept at its requested value.
+
+The three-curve network is a mechanism with one degree of freedom per fold:
+the lengths alone do not fix the fold angle. Holding the mean crease angle
+adds one condition per fold and fixes the form, so every solver that holds
+it reaches the same one. (A term in the manner of Kangaroo's Hinge goal,
+on the mean of a whole crease.)
+
+The angle of a crease segment is the dihedral angle, about the segment, of
+the triangle below it (with the particle before it on the row below) and the
+one above it (with the particle after it on the row above); on planar cells
+that is the cells' dihedral angle, as :func:`curvedit_rhino.fold.crease_angles`
+measures it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import fold as folding
+from .geometry import dihedral
+
+
+class CreaseHold:
+    """Mean crease angle per fold row, its gradient, and a target.
+
+    Parameters
+    ----------
+    network : Network
+    angles_deg : (f,) float
+        Requested angle per fold; :attr:`targets` (radians) may be changed
+        while a continuation follows the fold.
+    """
+
+    def __init__(self, network, angles_deg):
+        self.network = network
+        grid = np.arange(network.grid_shape[0] * network.grid_shape[1]).reshape(network.grid_shape)
+        self.rows = []
+        for f in network.fold_rows:
+            self.rows.append((grid[f, :-1], grid[f, 1:], grid[f - 1, :-1], grid[f + 1, 1:]))
+        self.count = len(self.rows)
+        self.targets = np.radians(np.asarray(angles_deg, dtype=float))
+        flat = network.vertices_xyz
+        # A length for each condition, so its residual is a length like the others'.
+        self.scale = np.array([np.linalg.norm(flat[d] - flat[a], axis=1).mean() for a, d, _, _ in self.rows])
+        # The sign that makes the hinge angle read like crease_angles (a small test fold).
+        probe = folding.fold_start(network, np.full(self.count, 5.0))
+        self.sign = np.sign([np.mean(dihedral(probe[a], probe[d], probe[b], probe[c], False)[0])
+                             for a, d, b, c in self.rows])
+
+    def values(self, x):
+        """Mean crease angle per fold, radians, (f,) float."""
+        return np.array([s * np.mean(dihedral(x[a], x[d], x[b], x[c], False)[0])
+                         for s, (a, d, b, c) in zip(self.sign, self.rows)])
+
+    def residual(self, x):
+        """(mean angle - target) times the crease's segment length, (f,) float."""
+        return (self.values(x) - self.targets) * self.scale
+
+    def gradients(self, x):
+        """d residual / d positions, one (n, 3) array per fold."""
+        out = []
+        n = len(x)
+        for s, scale, (a, d, b, c) in zip(self.sign, self.scale, self.rows):
+            _, grads = dihedral(x[a], x[d], x[b], x[c], True)
+            field = np.zeros((n, 3))
+            for index, g in zip((a, b, c, d), grads):
+                np.add.at(field, index, g)
+            out.append(field * (s * scale / len(a)))
+        return out
