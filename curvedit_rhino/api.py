@@ -226,3 +226,121 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
         tolerance=tolerance,
         strain_floor=strain_floor,
     )
+
+
+def fold_on_edge(previous_row, edge_row, new_edge, *, angle, solver=DEFAULT_SOLVER, tol=None, max_seconds=None,
+                 max_iterations=None, absolute_tolerance=None, names=None, hold_angle=False):
+    """Fold a new strip on the edge of an earlier fold (the paper's Figure 11).
+
+    The network's rows are the earlier form's row next to its edge, the edge
+    row itself (both held fixed), and the new edge curve divided like it.
+    Rest lengths are the distances as drawn. A strip of rigid panels cannot
+    turn about a fixed curved edge, so the new strip's cells are two
+    triangles each, hinged along the diagonal (no second diagonal spring). The new strip is turned about
+    the edge row until the crease between the earlier and the new strip has
+    the requested dihedral angle, then relaxed.
+
+    Parameters
+    ----------
+    previous_row, edge_row : (columns, 3) float
+        Rows of the earlier result: the one next to the edge, and the edge.
+    new_edge : (k, 3) float
+        Dense samples of the new edge curve.
+    angle : float
+        Crease angle between the earlier and the new strip, degrees; 0 makes
+        the new strip continue the earlier one's plane at the edge.
+
+    Returns
+    -------
+    FoldResult
+        Its network has three rows; rows 0 and 1 are the earlier ones, unmoved.
+    """
+    names = list(names) if names is not None else ["earlier row", "edge row", "new edge"]
+    previous_row, edge_row = np.asarray(previous_row, float), np.asarray(edge_row, float)
+    new_edge = np.asarray(new_edge, float)
+    if previous_row.shape != edge_row.shape or edge_row.ndim != 2 or len(edge_row) < 2:
+        raise InputError(f"{names[1]}: the earlier result's rows do not match")
+    value = float(angle)
+    if not np.isfinite(value) or abs(value) > 180.0:
+        raise InputError(f"angle {value:g}: must be a finite number of degrees in [-180, 180]")
+    from . import geometry
+    from .network import network_from_rows
+    from .tolerance import Tolerance
+
+    tolerance = Tolerance.of_points(np.concatenate([edge_row, new_edge]), absolute=absolute_tolerance)
+    new_edge = geometry.drop_repeated_points(new_edge, tolerance.length)
+    if len(new_edge) < 2 or geometry.arc_lengths(new_edge)[-1] <= tolerance.length:
+        raise InputError(f"{names[2]}: has zero length")
+    if np.linalg.norm(new_edge[0] - edge_row[0]) + np.linalg.norm(new_edge[-1] - edge_row[-1]) > \
+            np.linalg.norm(new_edge[-1] - edge_row[0]) + np.linalg.norm(new_edge[0] - edge_row[-1]):
+        new_edge = new_edge[::-1].copy()
+    divisions = len(edge_row) - 1
+    grid = np.stack([previous_row, edge_row, geometry.divide_polyline(new_edge, divisions)])
+    shift = edge_row.mean(axis=0)
+    grid = grid - shift
+    _, normal, _ = geometry.fit_plane(grid[1:].reshape(-1, 3))
+    network = network_from_rows(grid, normal, [edge_row - shift], min_length=tolerance.length)
+    # A strip of rigid panels cannot turn about a fixed curved edge (it would
+    # be overconstrained): the new strip's cells bend along their diagonal,
+    # so they keep four edges and one diagonal, not the second one.
+    strip = network.divisions
+    new_cells = np.arange(len(network.cells_vertices)) >= strip
+    network.panel_cells = ~new_cells
+    from .network import ANTIDIAGONAL
+
+    columns = network.grid_shape[1]
+    keep = ~((network.edges_kind == ANTIDIAGONAL) & (network.edges_vertices.max(axis=1) >= 2 * columns))
+    network.edges_vertices, network.edges_kind = network.edges_vertices[keep], network.edges_kind[keep]
+    network.edges_restlength = network.edges_restlength[keep]
+    fixed = np.zeros(len(network.vertices_xyz), dtype=bool)
+    fixed[: 2 * network.grid_shape[1]] = True
+    # Turn the new strip about the edge row (each point about its closest
+    # point and the tangent there, all one way) to the requested crease angle.
+    edge = network.rows()[1]
+    drawn_new = network.rows()[2]
+    foot, tangent, _ = geometry.closest_points_on_polyline(edge, drawn_new)
+
+    def turned(degrees):
+        out = network.rows().copy()
+        out[2] = geometry.rotate_about_axes(drawn_new, foot, tangent, np.full(len(foot), np.radians(degrees)))
+        return out.reshape(-1, 3)
+
+    def reading(x):
+        return folding.crease_summary(network, x)[0][1]
+
+    drawn = reading(network.vertices_xyz)
+    per_degree = (reading(turned(1.0)) - drawn) / 1.0
+    turn = (value - drawn) / per_degree
+    for _ in range(3):  # a few secant steps: the crease reading is not linear in the turn
+        miss = value - reading(turned(turn))
+        if abs(miss) < 1e-6:
+            break
+        turn += miss / per_degree
+    start = turned(turn)
+    angles = np.array([value])
+    if hold_angle:
+        raise InputError("--hold-angle: not available for a fold on an earlier result's edge")
+    module = get_solver(solver)
+    caps = dict(
+        tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),
+        max_iterations=DEFAULT_MAX_ITERATIONS[solver] if max_iterations is None else int(max_iterations),
+        max_seconds=DEFAULT_MAX_SECONDS[solver] if max_seconds is None else float(max_seconds),
+    )
+    solve = module.solve(FoldProblem(network=network, start=start, angles=angles, fixed=fixed, from_flat=False), **caps)
+    # The relaxation gives back part of the turn: turn the relaxed strip on by
+    # what it lacks and relax again, a few times (the angle is steered, not held).
+    for _ in range(6):
+        reached = reading(solve.positions)
+        if not solve.converged or abs(value - reached) < 0.01 * max(abs(value), 1.0):
+            break
+        current = network.rows(solve.positions).copy()
+        foot, tangent, _ = geometry.closest_points_on_polyline(edge, current[2])
+        current[2] = geometry.rotate_about_axes(current[2], foot, tangent,
+                                                np.full(len(foot), np.radians((value - reached) / per_degree)))
+        solve = module.solve(FoldProblem(network=network, start=current.reshape(-1, 3), angles=angles, fixed=fixed,
+                                         from_flat=False), **caps)
+    network.vertices_xyz = network.vertices_xyz + shift
+    network.fold_curves = [c + shift for c in network.fold_curves]
+    return FoldResult(network=network, flat=network.vertices_xyz, start=start + shift,
+                      positions=solve.positions + shift, solve=solve, solver=solver, angles=angles,
+                      reversed=[False, False, False], tolerance=tolerance)

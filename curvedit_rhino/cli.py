@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+
+import numpy as np
 import os
 import shutil
 import sys
@@ -70,7 +72,10 @@ def build_parser():
     _add_solver(fold)
     fold.add_argument("--hold-angle", action="store_true",
                       help="keep each crease's mean angle at the requested one while relaxing (fixes the form)")
-    fold.add_argument("--emit", metavar="LIST", help="what to write: rows,columns,diagonals (default rows,columns)")
+    fold.add_argument("--emit", metavar="LIST",
+                      help="what to write: rows,columns,diagonals,mesh (default rows,columns)")
+    fold.add_argument("--export-fold", metavar="FILE.fold",
+                      help="also write a FOLD 1.2 file: the crease pattern and the folded form")
     fold.add_argument("--keep-unconverged", action="store_true",
                       help="write an unconverged result anyway, flagged in its user text")
     fold.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
@@ -147,8 +152,80 @@ def _open_inputs(args, stdin=None, stderr=None):
     return document, ask_inputs(prompt)
 
 
+def _edge_row_of_earlier_run(document, selection):
+    """(row object, neighbour row object, its run's grid, row index) when ``selection`` is an edge row curvedit wrote."""
+    row = document.find(selection)
+    if row.user_text.get("curvedit.role") != "row":
+        return None
+    run = row.user_text.get("curvedit.run")
+    grids = document.folded_runs()
+    if run not in grids:
+        raise InputError(f"{row.label}: its run {run!r} is incomplete in this file")
+    grid = grids[run]
+    index = int(row.user_text.get("curvedit.index", -1))
+    if index not in (0, len(grid) - 1):
+        raise InputError(f"{row.label}: is row {index} of {run}, not an edge row (0 or {len(grid) - 1})")
+    neighbour_index = 1 if index == 0 else index - 1
+    neighbour = next(c for c in (document.find(f"#{n}") for n, o in document.objects() if n is not None)
+                     if c.user_text.get("curvedit.run") == run and c.user_text.get("curvedit.role") == "row"
+                     and c.user_text.get("curvedit.index") == str(neighbour_index))
+    return row, neighbour, grid, index
+
+
+def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output):
+    """``curvedit fold RESULT.3dm --fold ROW --edge2 NEW``: a strip folded on an earlier result's edge."""
+    from .api import fold_on_edge
+    from .commands.fold import ANGLE_PROMPT, DEFAULT_ANGLE, FoldInputs, FoldRun, summary, user_text
+    from .prompts import HeadlessPrompt
+
+    row, neighbour, grid, index = found
+    neighbour_index = 1 if index == 0 else index - 1
+    prompt = HeadlessPrompt(document.find, {"edge2": args.edge2, "angle": args.angle}, stdin=stdin, stderr=stderr)
+    new = prompt.get_curve("edge2", "Select edge curve (curve3)")
+    if new.id in (row.id, neighbour.id):
+        raise InputError(f"{new.label}: is a row of the earlier result; pick a new edge curve")
+    angle = prompt.get_real("angle", ANGLE_PROMPT, DEFAULT_ANGLE, -180.0, 180.0)
+    result = fold_on_edge(grid[neighbour_index], grid[index], new.points, angle=angle, solver=args.solver,
+                          tol=_positive_float(args.tol, "--tol"),
+                          max_seconds=_positive_float(args.max_seconds, "--max-seconds"),
+                          absolute_tolerance=document.absolute_tolerance,
+                          names=[neighbour.label, row.label, new.label], hold_angle=args.hold_angle)
+    inputs = FoldInputs(curves=[neighbour, row, new], divisions=len(grid[index]) - 1, angle=angle)
+    from .solvers import DEFAULT_TOLERANCE
+
+    tol = DEFAULT_TOLERANCE[args.solver] if args.tol is None else float(args.tol)
+    run = FoldRun(inputs=inputs, solver=args.solver, tol=tol, result=result)
+    low, mean, high = result.crease_angle
+    if angle != 0 and abs(mean - angle) > 0.25 * abs(angle):
+        stderr.write(f"curvedit: warning: the fold did not hold: requested {angle:g} degrees, the relaxed crease "
+                     f"reached {mean:.3g} degrees on average (min {low:.3g}, max {high:.3g})\n")
+    if not result.converged and not args.keep_unconverged:
+        raise NotConvergedError(f"{result.solve.message}; nothing written (--keep-unconverged writes it, flagged)")
+    layer_index, run_name = document.run_layer()
+    folded = result.network.rows(result.positions)
+    pieces = [("row", 2, folded[2])] + [("column", j, folded[1:, j]) for j in range(folded.shape[1])]
+    written = []
+    for role, k, points in pieces:
+        text = user_text(run, role, k, run_name)
+        text.update({"curvedit.units": document.unit_system, "curvedit.parent_run": row.user_text["curvedit.run"],
+                     "curvedit.parent_row": row.id})
+        written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {k}", text))
+    document.save(output)
+    info = summary(run)
+    if args.json:
+        info.update(input=str(source), output=str(output), layer=f"CURVED.IT::{run_name}",
+                    parent_run=row.user_text["curvedit.run"], objects_written=len(written),
+                    edge_moved=float(np.abs(folded[:2] - grid[[neighbour_index, index]]).max()))
+        stdout.write(json.dumps(info, indent=2) + "\n")
+    else:
+        stderr.write(f"curvedit: wrote {len(written)} curves to {output} (layer CURVED.IT::{run_name}), folded on "
+                     f"{row.label}; max strain {result.max_strain:.2e}; crease angle {low:.4g} / {mean:.4g} / "
+                     f"{high:.4g} degrees\n")
+    return EXIT_OK if result.converged else EXIT_NOT_CONVERGED
+
+
 def cmd_fold(args, stdout, stderr, stdin=None):
-    from .commands.fold import output_polylines, parse_emit, run_fold, summary, user_text
+    from .commands.fold import mesh_panels, output_polylines, parse_emit, run_fold, summary, user_text
 
     emit = parse_emit(args.emit)
     tol = _positive_float(args.tol, "--tol")
@@ -162,7 +239,16 @@ def cmd_fold(args, stdout, stderr, stdin=None):
             raise InputError(f"{output}: is the input file; use --in-place to write into it")
     if output.parent and not output.parent.exists():
         raise InputError(f"{output}: the folder {output.parent} does not exist")
+    if args.export_fold and not Path(args.export_fold).parent.exists():
+        raise InputError(f"--export-fold {args.export_fold}: the folder does not exist")
 
+    if args.edge1 is None and args.fold and len(args.fold) == 1:
+        from .rhino_io import Document
+
+        document = Document(args.input)
+        found = _edge_row_of_earlier_run(document, args.fold[0])
+        if found is not None:
+            return cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output)
     document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
     run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
                    absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle)
@@ -177,6 +263,18 @@ def cmd_fold(args, stdout, stderr, stdin=None):
         text = user_text(run, role, index, run_name)
         text["curvedit.units"] = document.unit_system
         written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {index}", text))
+    if "mesh" in emit:
+        text = user_text(run, "mesh", 0, run_name)
+        text["curvedit.units"] = document.unit_system
+        vertices, quads = mesh_panels(run)
+        written.append(document.add_mesh(vertices, quads, layer_index, "CURVED.IT panels", text))
+    if args.export_fold:
+        from .files import write_text
+        from .mesh import fold_document
+
+        fold_file = Path(args.export_fold)
+        write_text(fold_file, json.dumps(fold_document(run.result, unit_system=document.unit_system,
+                                                       title=f"{source.name} {run_name}"), indent=1) + "\n")
     if args.in_place:
         shutil.copy2(source, source.with_name(source.name + ".bak"))
     document.save(output)

@@ -78,6 +78,14 @@ class Network:
     fold_rows: tuple
     normal: np.ndarray
     fold_curves: list = field(default_factory=list)
+    #: (c,) bool: cells whose panel stays flat (all, for the paper's network);
+    #: a cell that is not keeps only one diagonal and bends along it.
+    panel_cells: np.ndarray | None = None
+
+    @property
+    def flat_panels(self):
+        """Corners of the cells whose panels stay flat, (c', 4) int."""
+        return self.cells_vertices if self.panel_cells is None else self.cells_vertices[self.panel_cells]
 
     @property
     def divisions(self) -> int:
@@ -221,9 +229,24 @@ def build_network(drawing, divisions):
     -------
     Network
     """
-    rows = len(drawing.curves)
-    columns = divisions + 1
-    vertices = np.concatenate([geometry.divide_polyline(c, divisions) for c in drawing.curves])
+    vertices = np.stack([geometry.divide_polyline(c, divisions) for c in drawing.curves])
+    return network_from_rows(vertices, drawing.normal, [drawing.curves[f] for f in range(1, len(drawing.curves) - 1)],
+                             min_length=drawing.tolerance.length)
+
+
+def network_from_rows(grid, normal, fold_curves, min_length=0.0):
+    """The network of a (rows, columns, 3) point grid: springs and rest lengths from these positions.
+
+    Parameters
+    ----------
+    grid : (rows, columns, 3) float
+    normal : (3,) float
+    fold_curves : list of (k, 3) float
+        The curve of each fold row, for the fold rotation's closest points.
+    """
+    rows, columns = grid.shape[:2]
+    divisions = columns - 1
+    vertices = grid.reshape(-1, 3)
     index = np.arange(rows * columns).reshape(rows, columns)
     pairs, kinds = [], []
     pairs.append(np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()]))
@@ -236,7 +259,7 @@ def build_network(drawing, divisions):
     kinds.append(np.full((rows - 1) * divisions, ANTIDIAGONAL))
     edges = np.concatenate(pairs).astype(np.int64)
     rest = np.linalg.norm(vertices[edges[:, 1]] - vertices[edges[:, 0]], axis=1)
-    if np.any(rest <= drawing.tolerance.length):
+    if np.any(rest <= min_length):
         k = int(np.argmin(rest))
         raise InputError(
             f"division count {divisions}: springs of zero length between points "
@@ -253,6 +276,6 @@ def build_network(drawing, divisions):
         edges_restlength=rest,
         cells_vertices=cells,
         fold_rows=tuple(range(1, rows - 1)),
-        normal=drawing.normal,
-        fold_curves=[drawing.curves[f] for f in range(1, rows - 1)],
+        normal=np.asarray(normal, dtype=float),
+        fold_curves=list(fold_curves),
     )

@@ -23,8 +23,8 @@ class PanelFlatness:
     gradient has a norm of about one.
     """
 
-    def __init__(self, network):
-        self.cells = network.cells_vertices
+    def __init__(self, network, cells=None):
+        self.cells = network.cells_vertices if cells is None else cells
         a, b, c, d = (network.vertices_xyz[self.cells[:, k]] for k in range(4))
         diagonal = np.linalg.norm(d - a, axis=1)
         height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal

@@ -204,6 +204,22 @@ class Document:
         pts = [rhino3dm.Point3d(float(x), float(y), float(z)) for x, y, z in points]
         return str(self.model.Objects.AddPolyline(pts, attributes))
 
+    def add_mesh(self, vertices, quads, layer_index, name, user_text):
+        """Add a quad mesh (the folded panels); returns its id (str)."""
+        mesh = rhino3dm.Mesh()
+        for x, y, z in vertices:
+            mesh.Vertices.Add(float(x), float(y), float(z))
+        for q in quads:
+            mesh.Faces.AddFace(int(q[0]), int(q[1]), int(q[2]), int(q[3]))
+        mesh.Normals.ComputeNormals()
+        mesh.Compact()
+        attributes = rhino3dm.ObjectAttributes()
+        attributes.LayerIndex = layer_index
+        attributes.Name = name
+        for key, value in user_text.items():
+            attributes.SetUserString(key, str(value))
+        return str(self.model.Objects.AddMesh(mesh, attributes))
+
     def save(self, path):
         """Write the document atomically: a temporary file, then a rename."""
         with atomic_path(path) as tmp:

@@ -16,6 +16,7 @@ import numpy as np
 from .. import __version__
 from ..api import fold_polylines
 from ..errors import InputError
+from ..mesh import quality
 from ..solvers import DEFAULT_SOLVER, DEFAULT_TOLERANCE
 
 CURVE_PROMPTS = (
@@ -29,7 +30,7 @@ DEFAULT_DIVISIONS = 20
 DEFAULT_ANGLE = 60.0
 #: A crease whose mean angle is further than this from the request is reported.
 ANGLE_WARNING_FRACTION = 0.25
-EMIT_CHOICES = ("rows", "columns", "diagonals")
+EMIT_CHOICES = ("rows", "columns", "diagonals", "mesh")
 DEFAULT_EMIT = ("rows", "columns")
 
 
@@ -194,6 +195,7 @@ def summary(run):
         "rms_strain": float(r.rms_strain),
         "crease_angle": {"min": low, "mean": mean, "max": high},
         "crease_angles": [{"min": a, "mean": b, "max": c} for a, b, c in r.crease_summary],
+        "quality": quality(r),
     }
 
 
@@ -218,6 +220,8 @@ def user_text(run, role, index, run_name):
         "curvedit.crease_angle_min": f"{s['crease_angle']['min']:.6g}",
         "curvedit.crease_angle_mean": f"{s['crease_angle']['mean']:.6g}",
         "curvedit.crease_angle_max": f"{s['crease_angle']['max']:.6g}",
+        "curvedit.developability_max_defect_deg": f"{s['quality']['developability']['max_angle_defect_deg']:.6g}",
+        "curvedit.crease_length_ratio": ",".join(f"{c['length_ratio']:.12g}" for c in s["quality"]["creases"]),
         "curvedit.source_edge1": s["edge1"],
         "curvedit.source_fold": s["fold"],
         "curvedit.source_folds": ",".join(s["folds"]),
@@ -239,7 +243,7 @@ def parse_emit(text):
 
 
 def output_polylines(run, emit=DEFAULT_EMIT):
-    """(role, index, points) of every polyline to write.
+    """(role, index, points) of every polyline to write (the mesh is written apart).
 
     Rows run along the curves (row 0 on edge1's side, divisions + 1 vertices);
     columns run across; diagonals are the two-point springs of both diagonals.
@@ -259,3 +263,16 @@ def output_polylines(run, emit=DEFAULT_EMIT):
         diagonal = np.nonzero((kinds == DIAGONAL) | (kinds == ANTIDIAGONAL))[0]
         out += [("diagonal", k, result.positions[edges[e]]) for k, e in enumerate(diagonal)]
     return out
+
+
+def mesh_panels(run):
+    """(vertices (n, 3), quads (c, 4)) of the folded panels, counter-clockwise seen from the normal."""
+    from ..mesh import triangles
+
+    network = run.result.network
+    a, b, c, d = network.cells_vertices.T
+    quads = np.column_stack([a, b, d, c])
+    # triangles() turned the cells that run clockwise in the drawing; turn their quads too.
+    flipped = triangles(network)[: len(a), 0] != a
+    quads[flipped] = quads[flipped][:, ::-1]
+    return run.result.positions, quads

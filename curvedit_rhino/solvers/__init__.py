@@ -55,12 +55,17 @@ class FoldProblem:
         The requested fold angle of each fold row, degrees.
     fixed : (n,) bool, optional
         Points that do not move.
+    from_flat : bool
+        Whether the network's own positions are the unfolded sheet, so that
+        a solver may follow the fold from them (continuation). Not so for a
+        strip folded on an earlier result's edge, drawn in space.
     """
 
     network: object
     start: np.ndarray
     angles: np.ndarray
     fixed: np.ndarray | None = None
+    from_flat: bool = True
 
 
 #: Strain levels whose first crossing time every solve records.

@@ -60,7 +60,12 @@ class Conditions:
         keep = network.edges_kind != ANTIDIAGONAL
         self.edges = network.edges_vertices[keep]
         self.rest = network.edges_restlength[keep]
-        self.cells = network.cells_vertices
+        self.cells = network.flat_panels
+        if fixed is not None and np.any(fixed):
+            # Conditions among held particles alone are constants: leave them out.
+            free_edge = ~(fixed[self.edges[:, 0]] & fixed[self.edges[:, 1]])
+            self.edges, self.rest = self.edges[free_edge], self.rest[free_edge]
+            self.cells = self.cells[~np.all(fixed[self.cells], axis=1)]
         n_len, n_cell = len(self.edges), len(self.cells)
         self.count = n_len + n_cell
 
@@ -82,7 +87,7 @@ class Conditions:
                                              [self.row_cell] * 4).astype(np.int32)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
         self._pairs()
-        self.panels = PanelFlatness(network)
+        self.panels = PanelFlatness(network, self.cells)
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
@@ -365,6 +370,8 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
+    if not problem.from_flat:
+        largest, done, x_done = 0.0, 1.0, problem.start.copy()  # no path from a flat sheet: project the start
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
     stages = cuts = 0
     reason = None
