@@ -140,6 +140,8 @@ def main(argv=None):
         curves = [doc.find(k).points for k in ("edge1", "fold", "edge2")]
         setup = fold_polylines(curves, divisions=args.divisions, angle=args.angle, solver="newton")
         network, start, angles = setup.network, setup.start, setup.angles
+        vec = start[network.edges_vertices[:, 1]] - start[network.edges_vertices[:, 0]]
+        solved_at_start = np.abs(np.linalg.norm(vec, axis=1) / network.edges_restlength - 1).max() <= LEVELS[-1]
         results = {}
         for solver in solvers:
             if solver in ("newton", "paper", "dr"):
@@ -148,17 +150,18 @@ def main(argv=None):
                 results[solver] = run_compas_dr(network, start, args.seconds)
             else:
                 results[solver] = run_shapeop(network, start, args.seconds)
-        base = results["newton"][0].get(1e-6, args.seconds)
+        base = max(results["newton"][0].get(1e-6, args.seconds), 1e-6)
         for solver, (time_to, final, iterations) in results.items():
             t6 = time_to.get(1e-6, args.seconds)
-            rows.append((name, solver, [time_to.get(level) for level in LEVELS], final, iterations, t6 / base))
+            rows.append((name, solver, [time_to.get(level) for level in LEVELS], final, iterations,
+                         None if solved_at_start else t6 / base))
             print(_line(rows[-1]), flush=True)
 
     worst = {}
     for name, solver, _, _, _, ratio in rows:
-        if solver != "newton":
+        if solver != "newton" and ratio is not None:
             worst[solver] = min(worst.get(solver, np.inf), ratio)
-    print("\nsmallest lead of newton in time to 1e-6, over all samples: "
+    print("\nsmallest lead of newton in time to 1e-6, over the samples whose start is not already a solution: "
           + ", ".join(f"{s}: {r:.0f}x" for s, r in worst.items()))
     if args.markdown:
         write_markdown(rows, worst, args, Path(args.markdown))
@@ -170,8 +173,9 @@ def _fmt(value):
 
 def _line(row):
     name, solver, times, final, iterations, ratio = row
+    lead = "solved at the start" if ratio is None else f"{ratio:9.1f}"
     return (f"{name:20s} {solver:10s} " + " ".join(f"{_fmt(t):>8s}" for t in times)
-            + f"  final {final:.1e}  it {iterations:7d}  t(1e-6)/newton {ratio:9.1f}")
+            + f"  final {final:.1e}  it {iterations:7d}  t(1e-6)/newton {lead}")
 
 
 def write_markdown(rows, worst, args, path):
@@ -180,9 +184,11 @@ def write_markdown(rows, worst, args, path):
              "| sample | solver | to 1e-3 | to 1e-6 | to 1e-9 | final strain | iterations | t(1e-6) / newton |",
              "|---|---|---|---|---|---|---|---|"]
     for name, solver, times, final, iterations, ratio in rows:
+        lead = "(solved at the start)" if ratio is None else f"{ratio:.0f}"
         lines.append(f"| {name} | {solver} | " + " | ".join(_fmt(t) for t in times)
-                     + f" | {final:.1e} | {iterations} | {ratio:.0f} |")
-    lines += ["", "Smallest lead of newton in time to 1e-6 over all samples: "
+                     + f" | {final:.1e} | {iterations} | {lead} |")
+    lines += ["", "Smallest lead of newton in time to 1e-6 over the samples whose folded start is not already "
+              "a solution (a straight fold is a rigid rotation: every solver is done before it starts): "
               + ", ".join(f"{s} {r:.0f}x" for s, r in worst.items()) + "."]
     path.write_text("\n".join(lines) + "\n")
 

@@ -366,6 +366,12 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
                       max_seconds=max_seconds)
     angles = np.asarray(problem.angles, dtype=float)
+    if not hold_angle:
+        # A start that already keeps its lengths (a straight fold) is the answer.
+        if monitor.check(problem.start) == CONVERGED:
+            return monitor.result(problem.start.copy(), CONVERGED, steps=0, cuts=0, fraction=1.0)
+        monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
+                          max_seconds=max_seconds)
     hold = CreaseHold(network, angles) if hold_angle else None
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
