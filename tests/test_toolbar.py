@@ -114,3 +114,25 @@ def test_bad_pick_is_refused_and_asked_again(tmp_path, monkeypatch):
     rs, sc = run_script(model, ["edge1", "ring", "fold", "edge2", 5, 30.0], monkeypatch)
     assert any("ring" in m and "closed" in m for m in rs.messages)
     assert len(curvedit_rows(model)) == 3
+
+
+def test_grasshopper_core_matches_the_api(samples):
+    from curvedit_rhino.grasshopper import solve_component
+    from curvedit_rhino.rhino_io import Document
+
+    model = r.File3dm.Read(str(samples / "fig10_b.3dm"))
+    by_name = {o.Attributes.Name: o.Geometry for o in model.Objects}
+    out = solve_component([by_name["edge1"], by_name["fold"], by_name["edge2"]], 10, 60.0, "newton",
+                          model.Settings.ModelAbsoluteTolerance)
+    assert out["converged"] and out["max_strain"] <= 1e-9 and len(out["rows"]) == 3 and len(out["columns"]) == 11
+    cli_rows = curvedit_rows_from_cli(samples)
+    assert np.allclose(np.array(out["rows"]), cli_rows, atol=1e-9)
+
+
+def curvedit_rows_from_cli(samples):
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "o.3dm"
+        assert run_cli("fold", samples / "fig10_b.3dm", "-o", out, *FLAGS, "--divisions", "10")[0] == 0
+        return np.array(curvedit_rows(r.File3dm.Read(str(out))))
