@@ -18,6 +18,7 @@ from . import sampling
 from .commands.fold import (
     DEFAULT_ANGLE,
     DEFAULT_DIVISIONS,
+    LAYER_NAME,
     ask_inputs,
     output_polylines,
     run_fold,
@@ -27,7 +28,6 @@ from .errors import CancelledError, InputError
 from .prompts import Prompt
 
 CURVE_FILTER = 4  # rhinoscriptsyntax.filter.curve
-LAYER_NAME = "CURVED.IT"
 STICKY = {"divisions": "curvedit.divisions", "angle": "curvedit.angle"}
 RHINO_SUCCESS, RHINO_CANCEL = 0, 1
 

@@ -21,7 +21,7 @@ try:
 except ImportError as exc:  # pragma: no cover - rhino3dm is a dependency
     raise CurveditError("rhino3dm is not installed: pip install rhino3dm") from exc
 
-LAYER_NAME = "CURVED.IT"
+from .commands.fold import LAYER_NAME  # noqa: E402
 
 
 @dataclass

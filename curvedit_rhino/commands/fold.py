@@ -26,6 +26,7 @@ CURVE_PROMPTS = (
 )
 DIVISIONS_PROMPT = "Division count"
 ANGLE_PROMPT = "Fold angle in degrees"
+LAYER_NAME = "CURVED.IT"  # the layer every result goes under, one sublayer per run
 DEFAULT_DIVISIONS = 20
 DEFAULT_ANGLE = 60.0
 #: A crease whose mean angle is further than this from the request is reported.

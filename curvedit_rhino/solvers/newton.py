@@ -26,9 +26,12 @@ assembled straight into LAPACK's band storage from the gradient blocks of
 the conditions (no sparse matrix product), which keeps the memory per
 particle small.
 
-Large fold angles are reached by continuation: the fold is applied in steps of
-at most ``step_degrees``, each one projected before the next. The result is
-placed where it best fits the folded start (rigid motions are free).
+Large fold angles are reached by continuation: the fold is followed from the
+flat sheet in steps of at most ``step_degrees``, each projected before the
+next, a step that does not converge fast being cut (see :func:`solve`). With
+``hold_angle``, one dense condition per fold holds the crease's mean angle;
+it is eliminated through its Schur complement so the band stays a band. The
+result is placed where it best fits the folded start (rigid motions are free).
 """
 from __future__ import annotations
 
@@ -39,7 +42,7 @@ from .. import fold as folding
 from ..crease_hold import CreaseHold
 from ..panels import PanelFlatness
 from ..network import ANTIDIAGONAL
-from . import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED, Monitor
+from . import CONVERGED, STALLED, Monitor
 
 
 class Conditions:
@@ -51,7 +54,8 @@ class Conditions:
     - length, for rows, columns and one diagonal: ``(|e|^2 - d^2) / (2 d)``;
     - flatness, per cell: the dihedral angle about the kept diagonal times the
       harmonic mean of the two triangles' heights over it (flat: a length);
-    - held angles (optional): mean crease angle minus its target, radians.
+    - held angles (optional, one per fold): mean crease angle minus its
+      target, times the crease's mean segment length (:mod:`..crease_hold`).
     """
 
     def __init__(self, network, fixed=None, hold=None):
@@ -449,4 +453,4 @@ def align_rigidly(x, target):
     return (x - xc) @ rotation.T + tc
 
 
-__all__ = ["solve", "Conditions", "CONVERGED", "DIVERGED", "MAX_ITERATIONS", "MAX_SECONDS"]
+__all__ = ["solve", "Conditions", "NormalEquations", "align_rigidly"]
