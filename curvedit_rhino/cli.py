@@ -135,13 +135,13 @@ def _positive_float(text, what):
     return value
 
 
-def _open_inputs(args, stdin=None, stderr=None):
-    """Open the document and run the prompt sequence; returns (document, inputs)."""
+def _open_inputs(args, stdin=None, stderr=None, document=None):
+    """Open the document (unless given) and run the prompt sequence; returns (document, inputs)."""
     from .commands.fold import ask_inputs
     from .prompts import HeadlessPrompt
     from .rhino_io import Document
 
-    document = Document(args.input)
+    document = Document(args.input) if document is None else document
     folds = args.fold or []
     preset = {"edge1": args.edge1, "fold": folds[0] if folds else None, "edge2": args.edge2,
               "divisions": args.divisions, "angle": args.angle}
@@ -175,8 +175,9 @@ def _edge_row_of_earlier_run(document, selection):
 def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output):
     """``curvedit fold RESULT.3dm --fold ROW --edge2 NEW``: a strip folded on an earlier result's edge."""
     from .api import fold_on_edge
-    from .commands.fold import ANGLE_PROMPT, DEFAULT_ANGLE, FoldInputs, FoldRun, summary, user_text
+    from .commands.fold import ANGLE_PROMPT, DEFAULT_ANGLE, FoldInputs, FoldRun, fold_warnings, summary, user_text
     from .prompts import HeadlessPrompt
+    from .solvers import DEFAULT_TOLERANCE
 
     row, neighbour, grid, index = found
     neighbour_index = 1 if index == 0 else index - 1
@@ -191,14 +192,11 @@ def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, outpu
                           absolute_tolerance=document.absolute_tolerance,
                           names=[neighbour.label, row.label, new.label], hold_angle=args.hold_angle)
     inputs = FoldInputs(curves=[neighbour, row, new], divisions=len(grid[index]) - 1, angle=angle)
-    from .solvers import DEFAULT_TOLERANCE
-
     tol = DEFAULT_TOLERANCE[args.solver] if args.tol is None else float(args.tol)
     run = FoldRun(inputs=inputs, solver=args.solver, tol=tol, result=result)
+    for warning in fold_warnings(result, tol):
+        stderr.write(f"curvedit: warning: {warning}\n")
     low, mean, high = result.crease_angle
-    if angle != 0 and abs(mean - angle) > 0.25 * abs(angle):
-        stderr.write(f"curvedit: warning: the fold did not hold: requested {angle:g} degrees, the relaxed crease "
-                     f"reached {mean:.3g} degrees on average (min {low:.3g}, max {high:.3g})\n")
     if not result.converged and not args.keep_unconverged:
         raise NotConvergedError(f"{result.solve.message}; nothing written (--keep-unconverged writes it, flagged)")
     layer_index, run_name = document.run_layer()
@@ -210,7 +208,7 @@ def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, outpu
         text.update({"curvedit.units": document.unit_system, "curvedit.parent_run": row.user_text["curvedit.run"],
                      "curvedit.parent_row": row.id})
         written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {k}", text))
-    document.save(output)
+    _save(document, source, output, args.in_place)
     info = summary(run)
     if args.json:
         info.update(input=str(source), output=str(output), layer=f"CURVED.IT::{run_name}",
@@ -222,6 +220,13 @@ def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, outpu
                      f"{row.label}; max strain {result.max_strain:.2e}; crease angle {low:.4g} / {mean:.4g} / "
                      f"{high:.4g} degrees\n")
     return EXIT_OK if result.converged else EXIT_NOT_CONVERGED
+
+
+def _save(document, source, output, in_place):
+    """Write the result atomically; with --in-place, keep the input as NAME.3dm.bak first."""
+    if in_place:
+        shutil.copy2(source, source.with_name(source.name + ".bak"))
+    document.save(output)
 
 
 def cmd_fold(args, stdout, stderr, stdin=None):
@@ -242,6 +247,7 @@ def cmd_fold(args, stdout, stderr, stdin=None):
     if args.export_fold and not Path(args.export_fold).parent.exists():
         raise InputError(f"--export-fold {args.export_fold}: the folder does not exist")
 
+    document = None
     if args.edge1 is None and args.fold and len(args.fold) == 1:
         from .rhino_io import Document
 
@@ -249,7 +255,7 @@ def cmd_fold(args, stdout, stderr, stdin=None):
         found = _edge_row_of_earlier_run(document, args.fold[0])
         if found is not None:
             return cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output)
-    document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr)
+    document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr, document=document)
     run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
                    absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle)
     for warning in run.warnings:
@@ -275,9 +281,7 @@ def cmd_fold(args, stdout, stderr, stdin=None):
         fold_file = Path(args.export_fold)
         write_text(fold_file, json.dumps(fold_document(run.result, unit_system=document.unit_system,
                                                        title=f"{source.name} {run_name}"), indent=1) + "\n")
-    if args.in_place:
-        shutil.copy2(source, source.with_name(source.name + ".bak"))
-    document.save(output)
+    _save(document, source, output, args.in_place)
 
     info = summary(run)
     if args.json:

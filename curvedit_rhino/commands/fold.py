@@ -138,15 +138,22 @@ def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absol
         hold_angle=hold_angle,
     )
     run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result, hold_angle=hold_angle)
+    run.warnings = fold_warnings(result, tol)
+    return run
+
+
+def fold_warnings(result, tol):
+    """What the user must be told about a result: folds that did not hold, and the like."""
+    warnings = []
     for k, ((low, mean, high), requested) in enumerate(zip(result.crease_summary, result.angles)):
         if requested != 0 and abs(mean - requested) > ANGLE_WARNING_FRACTION * abs(requested):
             which = f" (fold {k + 1})" if len(result.angles) > 1 else ""
-            run.warnings.append(
+            warnings.append(
                 f"the fold did not hold{which}: requested {requested:g} degrees, the relaxed crease reached "
                 f"{mean:.3g} degrees on average (min {low:.3g}, max {high:.3g})"
             )
     if result.strain_floor > tol:
-        run.warnings.append(
+        warnings.append(
             f"the drawing lies {np.abs(result.positions).max():.3g} units from the origin, where coordinates "
             f"resolve a strain of about {result.strain_floor:.1g} only: the result's max strain is "
             f"{result.max_strain:.2g} (tolerance {tol:g}); move the drawing nearer the origin for more"
@@ -154,11 +161,11 @@ def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absol
     low = min(c[0] for c in result.crease_summary)
     high = max(c[2] for c in result.crease_summary)
     if max(abs(low), abs(high)) > 180.0:
-        run.warnings.append(
+        warnings.append(
             f"the crease folds past 180 degrees in places (min {low:.4g}, max {high:.4g}): "
             "the sheets pass through each other there"
         )
-    return run
+    return warnings
 
 
 def _angles(inputs):
