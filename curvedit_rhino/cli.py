@@ -70,6 +70,8 @@ def build_parser():
     fold.add_argument("--in-place", action="store_true", help="write into INPUT.3dm, keeping INPUT.3dm.bak")
     _add_selection(fold)
     _add_solver(fold)
+    fold.add_argument("--damping", metavar="X",
+                      help="the paper solver's damping factor (default: half its stable bound, 1/16 on this grid)")
     fold.add_argument("--hold-angle", action="store_true",
                       help="keep each crease's mean angle at the requested one while relaxing (fixes the form)")
     fold.add_argument("--emit", metavar="LIST",
@@ -256,10 +258,18 @@ def cmd_fold(args, stdout, stderr, stdin=None):
         if found is not None:
             return cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output)
     document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr, document=document)
+    options = {}
+    if args.damping is not None:
+        if args.solver != "paper":
+            raise InputError("--damping: only the paper solver takes a damping factor")
+        options["damping"] = _positive_float(args.damping, "--damping")
     run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
-                   absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle)
-    for warning in run.warnings:
+                   absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle, **options)
+    diverged = run.result.stop_reason == "diverged" or not np.all(np.isfinite(run.result.positions))
+    for warning in () if diverged else run.warnings:
         stderr.write(f"curvedit: warning: {warning}\n")
+    if diverged:
+        raise NotConvergedError(f"{run.result.solve.message}; nothing written (a diverged result is never written)")
     if not run.converged and not args.keep_unconverged:
         raise NotConvergedError(f"{run.result.solve.message}; nothing written (--keep-unconverged writes it, flagged)")
 

@@ -126,3 +126,11 @@ def test_unconverged_run_exits_3_and_writes_nothing_unless_asked(tmp_path, sampl
     flags = {o.Attributes.GetUserString("curvedit.converged") for o in model.Objects
              if o.Attributes.GetUserString("curvedit.role")}
     assert flags == {"false"}
+
+
+def test_divergence_exits_3_with_the_reason_and_writes_nothing(tmp_path, samples):
+    out = tmp_path / "o.3dm"
+    code, _, stderr = run_cli("fold", samples / "fig10_b.3dm", "-o", out, *FLAGS, "--solver", "paper",
+                              "--damping", "0.5", "--keep-unconverged")
+    assert code == 3 and "diverged" in stderr
+    assert not out.exists()  # a diverged result is never written, even when asked for unconverged ones

@@ -123,7 +123,7 @@ def ask_inputs(prompt, maximum_divisions=None):
 
 
 def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absolute_tolerance=None,
-             hold_angle=False):
+             hold_angle=False, **solver_options):
     """Fold the picked curves; returns FoldRun with warnings for the user."""
     tol = DEFAULT_TOLERANCE[solver] if tol is None else float(tol)
     result = fold_polylines(
@@ -136,6 +136,7 @@ def run_fold(inputs, *, solver=DEFAULT_SOLVER, tol=None, max_seconds=None, absol
         absolute_tolerance=absolute_tolerance,
         names=[c.label for c in inputs.curves],
         hold_angle=hold_angle,
+        **solver_options,
     )
     run = FoldRun(inputs=inputs, solver=solver, tol=tol, result=result, hold_angle=hold_angle)
     run.warnings = fold_warnings(result, tol)
