@@ -75,19 +75,18 @@ class RhinoPrompt(Prompt):
     def _sticky(self, key, default):
         return self.sc.sticky.get(STICKY[key], default)
 
-    def get_integer(self, key, message, default, minimum, maximum):
-        value = self.rs.GetInteger(message, self._sticky(key, default), minimum, maximum)
+    def _get_number(self, ask, cast, key, message, default, minimum, maximum):
+        value = ask(message, self._sticky(key, default), minimum, maximum)
         if value is None:
             raise CancelledError("cancelled")
-        self.sc.sticky[STICKY[key]] = int(value)
-        return int(value)
+        self.sc.sticky[STICKY[key]] = cast(value)
+        return cast(value)
+
+    def get_integer(self, key, message, default, minimum, maximum):
+        return self._get_number(self.rs.GetInteger, int, key, message, default, minimum, maximum)
 
     def get_real(self, key, message, default, minimum, maximum):
-        value = self.rs.GetReal(message, self._sticky(key, default), minimum, maximum)
-        if value is None:
-            raise CancelledError("cancelled")
-        self.sc.sticky[STICKY[key]] = float(value)
-        return float(value)
+        return self._get_number(self.rs.GetReal, float, key, message, default, minimum, maximum)
 
 
 def next_run_layer(rs):

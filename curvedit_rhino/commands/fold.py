@@ -61,6 +61,7 @@ class FoldRun:
     result: object
     hold_angle: bool = False
     warnings: list = field(default_factory=list)
+    cached_summary: dict = None  # summary() computed once, however many objects carry it
 
     @property
     def converged(self):
@@ -182,10 +183,12 @@ def summary(run):
     ``fold``, ``angle`` and ``crease_angle`` are the first fold's; ``folds``,
     ``angles`` and ``crease_angles`` list every fold, in order.
     """
+    if run.cached_summary is not None:
+        return dict(run.cached_summary)
     r = run.result
     low, mean, high = r.crease_angle
     angles = _angles(run.inputs)
-    return {
+    run.cached_summary = {
         "edge1": run.inputs.curves[0].id,
         "fold": run.inputs.curves[1].id,
         "edge2": run.inputs.curves[-1].id,
@@ -206,6 +209,7 @@ def summary(run):
         "crease_angles": [{"min": a, "mean": b, "max": c} for a, b, c in r.crease_summary],
         "quality": quality(r),
     }
+    return dict(run.cached_summary)
 
 
 def user_text(run, role, index, run_name):
