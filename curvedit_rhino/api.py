@@ -187,6 +187,11 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     shift = drawing.origin
     drawing.curves = [c - shift for c in drawing.curves]
     network = build_network(drawing, int(divisions))
+    # Between two curved creases the sheet must bend: a strip of rigid panels
+    # there locks the network (with k curves and n divisions it would have
+    # 1 - (k - 3)(n - 2) degrees of freedom), so those strips bend along
+    # their cells' diagonals.
+    network.let_strips_bend(range(1, len(drawing.curves) - 2))
     reversed_curves, tolerance = drawing.reversed, drawing.tolerance
     del drawing  # the dense edge samples are not needed past the division
     angles = _angles_for(network, angle)
@@ -281,17 +286,8 @@ def fold_on_edge(previous_row, edge_row, new_edge, *, angle, solver=DEFAULT_SOLV
     _, normal, _ = geometry.fit_plane(grid[1:].reshape(-1, 3))
     network = network_from_rows(grid, normal, [edge_row - shift], min_length=tolerance.length)
     # A strip of rigid panels cannot turn about a fixed curved edge (it would
-    # be overconstrained): the new strip's cells bend along their diagonal,
-    # so they keep four edges and one diagonal, not the second one.
-    strip = network.divisions
-    new_cells = np.arange(len(network.cells_vertices)) >= strip
-    network.panel_cells = ~new_cells
-    from .network import ANTIDIAGONAL
-
-    columns = network.grid_shape[1]
-    keep = ~((network.edges_kind == ANTIDIAGONAL) & (network.edges_vertices.max(axis=1) >= 2 * columns))
-    network.edges_vertices, network.edges_kind = network.edges_vertices[keep], network.edges_kind[keep]
-    network.edges_restlength = network.edges_restlength[keep]
+    # be overconstrained): the new strip's cells bend along their diagonal.
+    network.let_strips_bend([1])
     fixed = np.zeros(len(network.vertices_xyz), dtype=bool)
     fixed[: 2 * network.grid_shape[1]] = True
     # Turn the new strip about the edge row (each point about its closest

@@ -6,11 +6,9 @@ adds one condition per fold and fixes the form, so every solver that holds
 it reaches the same one. (A term in the manner of Kangaroo's Hinge goal,
 on the mean of a whole crease.)
 
-The angle of a crease segment is the dihedral angle, about the segment, of
-the triangle below it (with the particle before it on the row below) and the
-one above it (with the particle after it on the row above); on planar cells
-that is the cells' dihedral angle, as :func:`curvedit_rhino.fold.crease_angles`
-measures it.
+The angle of a crease segment is the one :func:`curvedit_rhino.fold.crease_angles`
+reports: the dihedral angle, about the segment, of the triangle below it and
+the one above it (:func:`curvedit_rhino.fold.crease_hinges`).
 """
 from __future__ import annotations
 
@@ -33,19 +31,12 @@ class CreaseHold:
 
     def __init__(self, network, angles_deg):
         self.network = network
-        grid = np.arange(network.grid_shape[0] * network.grid_shape[1]).reshape(network.grid_shape)
-        self.rows = []
-        for f in network.fold_rows:
-            self.rows.append((grid[f, :-1], grid[f, 1:], grid[f - 1, :-1], grid[f + 1, 1:]))
+        self.rows, self.sign = folding.crease_hinges(network)
         self.count = len(self.rows)
         self.targets = np.radians(np.asarray(angles_deg, dtype=float))
         flat = network.vertices_xyz
         # A length for each condition, so its residual is a length like the others'.
         self.scale = np.array([np.linalg.norm(flat[d] - flat[a], axis=1).mean() for a, d, _, _ in self.rows])
-        # The sign that makes the hinge angle read like crease_angles (a small test fold).
-        probe = folding.fold_start(network, np.full(self.count, 5.0))
-        self.sign = np.sign([np.mean(dihedral(probe[a], probe[d], probe[b], probe[c], False)[0])
-                             for a, d, b, c in self.rows])
 
     def values(self, x):
         """Mean crease angle per fold, radians, (f,) float."""

@@ -67,19 +67,38 @@ def _rotate_beyond(network, positions, angles_deg, axis_polyline):
     return out.reshape(-1, 3)
 
 
-def cell_normals(network, positions):
-    """Unit normal of each grid cell (row direction x column direction), (c, 3) float."""
-    a, b, c, d = (positions[network.cells_vertices[:, k]] for k in range(4))
-    normals = geometry.cross((b - a) + (d - c), (c - a) + (d - b))
-    return normals / np.linalg.norm(normals, axis=1)[:, None]
+def crease_hinges(network):
+    """Per fold row: the hinge (a, d) and wings (b, c) of each crease segment, and a sign.
+
+    Segment j of fold row f is the edge (f, j)-(f, j + 1); its wings are the
+    particle before it on the row below, (f - 1, j), and the one after it on
+    the row above, (f + 1, j + 1): the corners of the triangles of the two
+    cells that contain the segment. The sign makes a positive reading mean
+    the far side lifted towards the drawing's normal; it is found once, by
+    a small test fold, and kept on the network.
+    """
+    cached = getattr(network, "_crease_hinges", None)
+    if cached is not None:
+        return cached
+    grid = np.arange(network.grid_shape[0] * network.grid_shape[1]).reshape(network.grid_shape)
+    rows = [(grid[f, :-1], grid[f, 1:], grid[f - 1, :-1], grid[f + 1, 1:]) for f in network.fold_rows]
+    base, probe = network.vertices_xyz, fold_start(network, np.full(len(rows), 5.0))
+    signs = []
+    for a, d, b, c in rows:
+        change = (geometry.dihedral(probe[a], probe[d], probe[b], probe[c], False)[0]
+                  - geometry.dihedral(base[a], base[d], base[b], base[c], False)[0])
+        signs.append(1.0 if np.mean(change) >= 0 else -1.0)
+    network._crease_hinges = (rows, np.array(signs))
+    return network._crease_hinges
 
 
 def crease_angles(network, positions, reference=None):
     """Signed fold angle along each crease segment, degrees.
 
-    The dihedral angle between the two cells that share a segment of a fold row,
-    0 for a flat sheet, positive where the far side is lifted towards the
-    drawing's normal (the sign convention of the fold angle).
+    The dihedral angle, about the segment, of the triangles of the two cells
+    that contain it (:func:`crease_hinges`): on planar cells, the cells'
+    dihedral angle. 0 for a flat sheet, positive where the far side is lifted
+    towards the drawing's normal (the sign convention of the fold angle).
 
     Parameters
     ----------
@@ -93,20 +112,11 @@ def crease_angles(network, positions, reference=None):
     list of (divisions,) float
         One array per fold row.
     """
-    divisions = network.divisions
-    flat_normals = cell_normals(network, network.vertices_xyz)
-    normals = cell_normals(network, positions)
-    grid = network.rows(positions)
+    rows, signs = crease_hinges(network)
     result = []
-    for k, fold_row in enumerate(network.fold_rows):
-        below = slice((fold_row - 1) * divisions, fold_row * divisions)
-        above = slice(fold_row * divisions, (fold_row + 1) * divisions)
-        axis = grid[fold_row, 1:] - grid[fold_row, :-1]
-        axis /= np.linalg.norm(axis, axis=1)[:, None]
-        n1, n2 = normals[below], normals[above]
-        angle = np.arctan2(np.einsum("ij,ij->i", geometry.cross(n1, n2), axis), np.einsum("ij,ij->i", n1, n2))
-        orientation = np.sign(flat_normals[below] @ network.normal)
-        degrees = np.degrees(angle * orientation)
+    for k, ((a, d, b, c), sign) in enumerate(zip(rows, signs)):
+        angle = geometry.dihedral(positions[a], positions[d], positions[b], positions[c], False)[0]
+        degrees = np.degrees(sign * angle)
         if reference is not None:
             centre = float(reference[k])
             degrees = centre + (degrees - centre + 180.0) % 360.0 - 180.0

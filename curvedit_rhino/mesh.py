@@ -120,10 +120,12 @@ def fold_document(result, *, unit_system="None", title="CURVED.IT fold"):
     edges, angles, border = edge_fold_angles(network, result.positions, faces)
     kind = _edge_kinds(network, edges)
     assignment = np.where(angles > 1e-6, "V", np.where(angles < -1e-6, "M", "F")).astype(object)
-    assignment[kind == DIAGONAL] = "J"
+    # A diagonal across a flat panel only triangulates it (J); across a panel
+    # that bends (between two folds) it is a fold like any other.
+    flat_diagonal = (kind == DIAGONAL) & (np.abs(angles) <= 1e-6)
+    assignment[flat_diagonal] = "J"
     assignment[border] = "B"
-    fold_angle = np.where((assignment == "F") | (assignment == "B"), 0.0, angles)
-    fold_angle[kind == DIAGONAL] = 0.0
+    fold_angle = np.where((assignment == "F") | (assignment == "B") | (assignment == "J"), 0.0, angles)
     origin = network.vertices_xyz.mean(axis=0)
     u, v = geometry.plane_axes(network.normal)
     flat2d = np.column_stack([(network.vertices_xyz - origin) @ u, (network.vertices_xyz - origin) @ v])

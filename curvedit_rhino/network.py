@@ -82,6 +82,27 @@ class Network:
     #: a cell that is not keeps only one diagonal and bends along it.
     panel_cells: np.ndarray | None = None
 
+    def let_strips_bend(self, strips):
+        """Let the cells of these strips (strip s: rows s to s + 1) bend along their diagonal.
+
+        They keep four edges and the diagonal, lose the second diagonal's
+        spring and the flatness condition: each cell becomes two triangles
+        hinged along the diagonal.
+        """
+        strips = np.asarray(list(strips), dtype=int)
+        if len(strips) == 0:
+            return
+        divisions = self.divisions
+        cell_strip = np.arange(len(self.cells_vertices)) // divisions
+        bending = np.isin(cell_strip, strips)
+        self.panel_cells = ~bending if self.panel_cells is None else self.panel_cells & ~bending
+        columns = self.grid_shape[1]
+        edge_strip = np.minimum(self.edges_vertices[:, 0], self.edges_vertices[:, 1]) // columns
+        drop = (self.edges_kind == ANTIDIAGONAL) & np.isin(edge_strip, strips)
+        self.edges_vertices = self.edges_vertices[~drop]
+        self.edges_kind = self.edges_kind[~drop]
+        self.edges_restlength = self.edges_restlength[~drop]
+
     @property
     def flat_panels(self):
         """Corners of the cells whose panels stay flat, (c', 4) int."""

@@ -57,10 +57,26 @@ def test_held_angle_holds_what_the_free_fold_gives_back(samples):
 
 
 def test_a_network_that_cannot_fold_is_reported(tmp_path, samples):
+    # Three bows hold a mean crease angle of about 154 degrees at the most: there
+    # one crease segment reaches 180 (the sheets meet).
     out = tmp_path / "o.3dm"
-    code, _, stderr = run_cli("fold", samples / "multi_4curves.3dm", "-o", out, *flags(["fold", "fold.2"]),
-                              "--angle", "40,40", "--hold-angle")
+    code, _, stderr = run_cli("fold", samples / "fig10_a.3dm", "-o", out, *flags(["fold"]),
+                              "--angle", "170", "--hold-angle")
     assert code == 3 and "cannot fold" in stderr and not out.exists()
+
+
+def test_any_four_and_five_curves_fold_with_their_own_angles():
+    s = np.linspace(0, 1, 400)
+    waves = [np.column_stack([12 * s, y + a * np.sin(2 * np.pi * s), 0 * s])
+             for y, a in [(0, 1.0), (2.5, 0.9), (5, 0.6), (7.5, 0.9), (10, 1.2)]]
+    for curves, angles in [(waves[:4], [60, -45]), (waves, [60, -45, 30])]:
+        free = fold_polylines(curves, divisions=20, angle=angles)
+        held = fold_polylines(curves, divisions=20, angle=angles, hold_angle=True)
+        assert free.max_strain <= 1e-9 and held.max_strain <= 1e-9
+        for (_, mean, _), want in zip(free.crease_summary, angles):
+            assert abs(mean - want) < 0.1 * abs(want)
+        for (_, mean, _), want in zip(held.crease_summary, angles):
+            assert abs(mean - want) < 1e-7
 
 
 def test_paper_solver_does_not_hold_angles(tmp_path, samples):
