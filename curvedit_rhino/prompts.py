@@ -107,12 +107,11 @@ class HeadlessPrompt(Prompt):
             interactive = bool(isatty and isatty())
         self.interactive = interactive
         self.offers_more_folds = interactive
-        self.transcript = []
 
     def has_answer(self, key):
         return key in self.preset
 
-    def _ask(self, key, message, parse, default=None, empty=None):
+    def _ask(self, key, message, parse, default=None, enter_is_none=False):
         if key in self.preset:
             return parse(str(self.preset[key]))
         if isinstance(default, float):
@@ -131,8 +130,8 @@ class HeadlessPrompt(Prompt):
             text = line.rstrip("\r\n")
             if not self.interactive:
                 self.stderr.write(text + "\n")  # echo, so a piped run reads like a session
-            if not text.strip() and empty is not None:
-                return empty()
+            if not text.strip() and enter_is_none:
+                return None
             if not text.strip() and default is not None:
                 text = str(default)
             try:
@@ -142,22 +141,21 @@ class HeadlessPrompt(Prompt):
                     raise
                 self.stderr.write(f"  {error}\n")
                 continue
-            self.transcript.append((message, text))
             return value
 
     def get_curve(self, key, message):
         return self._ask(key, message, self.resolve_curve)
 
     def get_curve_or_enter(self, key, message):
-        return self._ask(key, message, self.resolve_curve, empty=lambda: None)
+        return self._ask(key, message, self.resolve_curve, enter_is_none=True)
 
     def get_reals(self, key, message, default, minimum, maximum, count):
         what = message.lower()
         return self._ask(key, message, lambda t: parse_reals(t, what, minimum, maximum, count), default)
 
     def get_integer(self, key, message, default, minimum, maximum):
-        return self._ask(key, message, lambda t: parse_integer(t, message.split(" <")[0].lower(), minimum, maximum),
-                         default)
+        what = message.lower()
+        return self._ask(key, message, lambda t: parse_integer(t, what, minimum, maximum), default)
 
     def get_real(self, key, message, default, minimum, maximum):
         what = message.lower()
