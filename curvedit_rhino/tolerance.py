@@ -30,8 +30,8 @@ class Tolerance:
     Examples
     --------
     >>> tol = Tolerance(size=1000.0, absolute=0.001)
-    >>> tol.length
-    0.0001
+    >>> round(tol.length, 12), tol.planarity
+    (0.0001, 0.001)
     """
 
     size: float
