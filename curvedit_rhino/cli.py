@@ -47,7 +47,7 @@ def _add_solver(p, many=False):
 
     if not many:
         p.add_argument("--solver", default="newton", choices=SOLVERS, help="relaxation solver (default newton)")
-    p.add_argument("--tol", metavar="X", help="max relative strain to reach (default: newton 1e-9, paper and dr 1e-4)")
+    p.add_argument("--tol", metavar="X", help="max relative strain to reach (default: newton and dr 1e-9, paper 1e-4)")
     p.add_argument("--max-seconds", metavar="S", help="time cap of the relaxation (default 60)")
 
 

@@ -101,3 +101,18 @@ def test_batch_takes_fold_suffixes_as_further_folds(tmp_path, samples):
     row = json.loads((out / "batch-report.json").read_text())["rows"][0]
     assert row["status"] == "ok" and row["folds"] == 2 and len(row["crease_angles"]) == 2
     assert row["angle"] == [30.0, 30.0]
+
+
+def test_held_angle_same_form_from_the_command_line(tmp_path, samples):
+    from test_toolbar import curvedit_rows
+    import rhino3dm as r
+
+    forms = {}
+    for solver in ("newton", "dr"):
+        out = tmp_path / f"{solver}.3dm"
+        code, _, stderr = run_cli("fold", samples / "fig10_h.3dm", "-o", out, *flags(["fold"]), "--hold-angle",
+                                  "--solver", solver)
+        assert code == 0, stderr
+        forms[solver] = np.array(curvedit_rows(r.File3dm.Read(str(out)))).reshape(-1, 3)
+    size = np.ptp(forms["newton"])
+    assert np.abs(align_rigidly(forms["dr"], forms["newton"]) - forms["newton"]).max() <= 1e-6 * size

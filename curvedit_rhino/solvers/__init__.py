@@ -22,8 +22,9 @@ SOLVERS = ("newton", "paper", "dr")
 DEFAULT_SOLVER = "newton"
 
 #: Default strain tolerance of each solver: the precision it can reach in a few
-#: seconds on an ordinary drawing. ``newton`` goes to what a fabricator needs.
-DEFAULT_TOLERANCE = {"newton": 1e-9, "paper": 1e-4, "dr": 1e-4}
+#: seconds on an ordinary drawing. ``newton`` and ``dr`` (with its panel
+#: hinges, about a second at 20 divisions) go to what a fabricator needs.
+DEFAULT_TOLERANCE = {"newton": 1e-9, "paper": 1e-4, "dr": 1e-9}
 DEFAULT_MAX_SECONDS = {"newton": 60.0, "paper": 60.0, "dr": 60.0}
 DEFAULT_MAX_ITERATIONS = {"newton": 2000, "paper": 2_000_000, "dr": 2_000_000}
 
