@@ -182,6 +182,9 @@ def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, outpu
     from .solvers import DEFAULT_TOLERANCE
 
     row, neighbour, grid, index = found
+    if args.export_fold or args.emit is not None:
+        raise InputError("--emit and --export-fold: not available for a fold on an earlier result's edge "
+                         "(it writes the new edge row and its columns)")
     neighbour_index = 1 if index == 0 else index - 1
     prompt = HeadlessPrompt(document.find, {"edge2": args.edge2, "angle": args.angle}, stdin=stdin, stderr=stderr)
     new = prompt.get_curve("edge2", "Select edge curve (curve3)")
