@@ -238,6 +238,11 @@ def cmd_fold(args, stdout, stderr, stdin=None):
     from .commands.fold import mesh_panels, output_polylines, parse_emit, run_fold, summary, user_text
 
     emit = parse_emit(args.emit)
+    options = {}
+    if args.damping is not None:
+        if args.solver != "paper":
+            raise InputError("--damping: only the paper solver takes a damping factor")
+        options["damping"] = _positive_float(args.damping, "--damping")
     tol = _positive_float(args.tol, "--tol")
     max_seconds = _positive_float(args.max_seconds, "--max-seconds")
     source = Path(args.input)
@@ -261,11 +266,6 @@ def cmd_fold(args, stdout, stderr, stdin=None):
         if found is not None:
             return cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, output)
     document, inputs = _open_inputs(args, stdin=stdin, stderr=stderr, document=document)
-    options = {}
-    if args.damping is not None:
-        if args.solver != "paper":
-            raise InputError("--damping: only the paper solver takes a damping factor")
-        options["damping"] = _positive_float(args.damping, "--damping")
     run = run_fold(inputs, solver=args.solver, tol=tol, max_seconds=max_seconds,
                    absolute_tolerance=document.absolute_tolerance, hold_angle=args.hold_angle, **options)
     diverged = run.result.stop_reason == "diverged" or not np.all(np.isfinite(run.result.positions))
