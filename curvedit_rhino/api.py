@@ -140,8 +140,8 @@ class FoldResult:
         return [grid[i] for i in range(grid.shape[0])], [grid[:, j] for j in range(grid.shape[1])]
 
 
-def _angles_for(network, angle):
-    folds = len(network.fold_rows)
+def _angles_for(folds, angle):
+    """One angle per fold, checked: finite degrees in [-180, 180]."""
     values = np.atleast_1d(np.asarray(angle, dtype=float))
     if len(values) == 1:
         values = np.repeat(values, folds)
@@ -151,6 +151,15 @@ def _angles_for(network, angle):
         if not np.isfinite(value) or abs(value) > 180.0:
             raise InputError(f"angle {value:g}: must be a finite number of degrees in [-180, 180]")
     return values
+
+
+def _caps(solver, tol, max_iterations, max_seconds):
+    """The solver's tolerance and caps, its defaults where none are given."""
+    return dict(
+        tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),
+        max_iterations=DEFAULT_MAX_ITERATIONS[solver] if max_iterations is None else int(max_iterations),
+        max_seconds=DEFAULT_MAX_SECONDS[solver] if max_seconds is None else float(max_seconds),
+    )
 
 
 def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None, max_seconds=None,
@@ -194,7 +203,7 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
     network.let_strips_bend(range(1, len(drawing.curves) - 2))
     reversed_curves, tolerance = drawing.reversed, drawing.tolerance
     del drawing  # the dense edge samples are not needed past the division
-    angles = _angles_for(network, angle)
+    angles = _angles_for(len(network.fold_rows), angle)
     # Relaxed in coordinates near the origin, the result is handed back at the
     # drawing's place, where doubles resolve lengths only to eps * |x|.
     magnitude = float(np.abs(network.vertices_xyz + shift).max())
@@ -208,13 +217,7 @@ def fold_polylines(curves, *, divisions, angle, solver=DEFAULT_SOLVER, tol=None,
         problem = FoldProblem(network=network, start=start, angles=angles, fixed=fixed)
         if hold_angle:
             solver_options["hold_angle"] = True
-        solve = module.solve(
-            problem,
-            tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),
-            max_iterations=DEFAULT_MAX_ITERATIONS[solver] if max_iterations is None else int(max_iterations),
-            max_seconds=DEFAULT_MAX_SECONDS[solver] if max_seconds is None else float(max_seconds),
-            **solver_options,
-        )
+        solve = module.solve(problem, **_caps(solver, tol, max_iterations, max_seconds), **solver_options)
         positions = solve.positions
     network.vertices_xyz = network.vertices_xyz + shift
     network.fold_curves = [c + shift for c in network.fold_curves]
@@ -241,9 +244,9 @@ def fold_on_edge(previous_row, edge_row, new_edge, *, angle, solver=DEFAULT_SOLV
     row itself (both held fixed), and the new edge curve divided like it.
     Rest lengths are the distances as drawn. A strip of rigid panels cannot
     turn about a fixed curved edge, so the new strip's cells are two
-    triangles each, hinged along the diagonal (no second diagonal spring). The new strip is turned about
-    the edge row until the crease between the earlier and the new strip has
-    the requested dihedral angle, then relaxed.
+    triangles each, hinged along the diagonal (no second diagonal spring).
+    The new strip is turned about the edge row until the crease between the
+    earlier and the new strip has the requested dihedral angle, then relaxed.
 
     Parameters
     ----------
@@ -265,19 +268,17 @@ def fold_on_edge(previous_row, edge_row, new_edge, *, angle, solver=DEFAULT_SOLV
     new_edge = np.asarray(new_edge, float)
     if previous_row.shape != edge_row.shape or edge_row.ndim != 2 or len(edge_row) < 2:
         raise InputError(f"{names[1]}: the earlier result's rows do not match")
-    value = float(angle)
-    if not np.isfinite(value) or abs(value) > 180.0:
-        raise InputError(f"angle {value:g}: must be a finite number of degrees in [-180, 180]")
+    angles = _angles_for(1, angle)
+    value = float(angles[0])
     from . import geometry
-    from .network import network_from_rows
+    from .network import network_from_rows, runs_against
     from .tolerance import Tolerance
 
     tolerance = Tolerance.of_points(np.concatenate([edge_row, new_edge]), absolute=absolute_tolerance)
     new_edge = geometry.drop_repeated_points(new_edge, tolerance.length)
     if len(new_edge) < 2 or geometry.arc_lengths(new_edge)[-1] <= tolerance.length:
         raise InputError(f"{names[2]}: has zero length")
-    if np.linalg.norm(new_edge[0] - edge_row[0]) + np.linalg.norm(new_edge[-1] - edge_row[-1]) > \
-            np.linalg.norm(new_edge[-1] - edge_row[0]) + np.linalg.norm(new_edge[0] - edge_row[-1]):
+    if runs_against(new_edge, edge_row):
         new_edge = new_edge[::-1].copy()
     divisions = len(edge_row) - 1
     grid = np.stack([previous_row, edge_row, geometry.divide_polyline(new_edge, divisions)])
@@ -313,15 +314,10 @@ def fold_on_edge(previous_row, edge_row, new_edge, *, angle, solver=DEFAULT_SOLV
             break
         turn += miss / per_degree
     start = turned(turn)
-    angles = np.array([value])
     if hold_angle:
         raise InputError("--hold-angle: not available for a fold on an earlier result's edge")
     module = get_solver(solver)
-    caps = dict(
-        tol_strain=DEFAULT_TOLERANCE[solver] if tol is None else float(tol),
-        max_iterations=DEFAULT_MAX_ITERATIONS[solver] if max_iterations is None else int(max_iterations),
-        max_seconds=DEFAULT_MAX_SECONDS[solver] if max_seconds is None else float(max_seconds),
-    )
+    caps = _caps(solver, tol, max_iterations, max_seconds)
     solve = module.solve(FoldProblem(network=network, start=start, angles=angles, fixed=fixed, from_flat=False), **caps)
     # The relaxation gives back part of the turn: turn the relaxed strip on by
     # what it lacks and relax again, a few times (the angle is steered, not held).

@@ -183,14 +183,8 @@ def prepare_curves(curves, *, names=None, tolerance=None, absolute_tolerance=Non
         )
 
     # Orient every curve like the first fold curve, so the grid never twists.
-    reference = cleaned[1]
-    flipped = []
-    for i, points in enumerate(cleaned):
-        same = np.linalg.norm(points[0] - reference[0]) + np.linalg.norm(points[-1] - reference[-1])
-        opposite = np.linalg.norm(points[-1] - reference[0]) + np.linalg.norm(points[0] - reference[-1])
-        flip = i != 1 and opposite < same
-        cleaned[i] = points[::-1].copy() if flip else points
-        flipped.append(flip)
+    flipped = [False if i == 1 else runs_against(points, cleaned[1]) for i, points in enumerate(cleaned)]
+    cleaned = [points[::-1].copy() if flip else points for points, flip in zip(cleaned, flipped)]
 
     u, v = geometry.plane_axes(normal)
     flat2d = [np.column_stack([(p - origin) @ u, (p - origin) @ v]) for p in cleaned]
@@ -206,6 +200,13 @@ def prepare_curves(curves, *, names=None, tolerance=None, absolute_tolerance=Non
                 f"{names[f]}: the fold curve does not lie between {names[f - 1]} and {names[f + 1]}"
             )
     return Drawing(curves=cleaned, reversed=flipped, origin=origin, normal=normal, tolerance=tolerance)
+
+
+def runs_against(points, reference):
+    """Whether a polyline runs the other way from ``reference`` (its ends lie nearer the swapped ends)."""
+    same = np.linalg.norm(points[0] - reference[0]) + np.linalg.norm(points[-1] - reference[-1])
+    opposite = np.linalg.norm(points[-1] - reference[0]) + np.linalg.norm(points[0] - reference[-1])
+    return bool(opposite < same)
 
 
 def _default_names(count):
