@@ -167,7 +167,7 @@ class Document:
             if text.GetUserString("curvedit.role") != "row" or not isinstance(obj.Geometry, rhino3dm.PolylineCurve):
                 continue
             g = obj.Geometry
-            points = np.array([_xyz(g.Point(i)) for i in range(g.PointCount)])
+            points = np.array([sampling.xyz(g.Point(i)) for i in range(g.PointCount)])
             runs.setdefault(text.GetUserString("curvedit.run") or "run", {})[int(text.GetUserString("curvedit.index"))] = points
         grids = {}
         for name, rows in runs.items():
@@ -250,7 +250,3 @@ def sample_curve(curve, absolute_tolerance=None, label="curve"):
     # No IsValid test: openNURBS calls a polyline with a repeated point invalid,
     # yet it samples fine; zero length and non-finite points are caught later.
     return sampling.sample_curve(curve, absolute_tolerance, label)
-
-
-def _xyz(point):
-    return (point.X, point.Y, point.Z)

@@ -14,7 +14,8 @@ from .errors import InputError
 MAX_SAMPLES = 2_000_000
 
 
-def _xyz(point):
+def xyz(point):
+    """(x, y, z) of a rhino3dm or RhinoCommon point."""
     return (point.X, point.Y, point.Z)
 
 
@@ -41,13 +42,13 @@ def sample_by_evaluation(point_at, t0, t1, tolerance, *, initial=256, label="cur
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
         raise InputError(f"{label}: has an empty parameter domain")
     params = np.linspace(t0, t1, initial + 1)
-    points = np.array([_xyz(point_at(float(t))) for t in params])
+    points = np.array([xyz(point_at(float(t))) for t in params])
     active = np.arange(initial)  # intervals [params[i], params[i + 1]] still to check
     while len(active):
         if not np.all(np.isfinite(points)):
             raise InputError(f"{label}: evaluates to points that are not finite")
         middle_t = 0.5 * (params[active] + params[active + 1])
-        middle = np.array([_xyz(point_at(float(t))) for t in middle_t])
+        middle = np.array([xyz(point_at(float(t))) for t in middle_t])
         deviation = np.linalg.norm(middle - 0.5 * (points[active] + points[active + 1]), axis=1)
         # Keep every midpoint (they are exact points of the curve); check again
         # the halves of the intervals that were too far.
@@ -79,7 +80,7 @@ def sample_curve(curve, absolute_tolerance=None, label="curve"):
     t0, t1 = float(domain.T0), float(domain.T1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
         raise InputError(f"{label}: has an empty parameter domain")
-    coarse = np.array([_xyz(curve.PointAt(float(t))) for t in np.linspace(t0, t1, 65)])
+    coarse = np.array([xyz(curve.PointAt(float(t))) for t in np.linspace(t0, t1, 65)])
     if not np.all(np.isfinite(coarse)):
         raise InputError(f"{label}: evaluates to points that are not finite")
     tolerance = Tolerance.of_points(coarse, absolute=absolute_tolerance)

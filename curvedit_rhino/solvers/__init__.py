@@ -155,9 +155,7 @@ class Monitor:
         self.best = np.inf
 
     def max_strain(self, positions):
-        net = self.network
-        vec = positions[net.edges_vertices[:, 1]] - positions[net.edges_vertices[:, 0]]
-        strain = np.linalg.norm(vec, axis=1) / net.edges_restlength - 1.0
+        strain = self.network.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
     def measure(self, positions):
