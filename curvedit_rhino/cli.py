@@ -168,9 +168,11 @@ def _edge_row_of_earlier_run(document, selection):
     if index not in (0, len(grid) - 1):
         raise InputError(f"{row.label}: is row {index} of {run}, not an edge row (0 or {len(grid) - 1})")
     neighbour_index = 1 if index == 0 else index - 1
-    neighbour = next(c for c in (document.find(f"#{n}") for n, o in document.objects() if n is not None)
-                     if c.user_text.get("curvedit.run") == run and c.user_text.get("curvedit.role") == "row"
-                     and c.user_text.get("curvedit.index") == str(neighbour_index))
+    # Read the user text of the objects themselves: find() would sample every curve.
+    neighbour = next(document.find(str(o.Attributes.Id)) for n, o in document.objects()
+                     if n is not None and o.Attributes.GetUserString("curvedit.run") == run
+                     and o.Attributes.GetUserString("curvedit.role") == "row"
+                     and o.Attributes.GetUserString("curvedit.index") == str(neighbour_index))
     return row, neighbour, grid, index
 
 
@@ -209,9 +211,8 @@ def cmd_fold_on_edge(args, stdout, stderr, stdin, document, found, source, outpu
     pieces = [("row", 2, folded[2])] + [("column", j, folded[1:, j]) for j in range(folded.shape[1])]
     written = []
     for role, k, points in pieces:
-        text = user_text(run, role, k, run_name)
-        text.update({"curvedit.units": document.unit_system, "curvedit.parent_run": row.user_text["curvedit.run"],
-                     "curvedit.parent_row": row.id})
+        text = user_text(run, role, k, run_name, document.unit_system)
+        text.update({"curvedit.parent_run": row.user_text["curvedit.run"], "curvedit.parent_row": row.id})
         written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {k}", text))
     _save(document, source, output, args.in_place)
     info = summary(run)
@@ -279,12 +280,10 @@ def cmd_fold(args, stdout, stderr, stdin=None):
     layer_index, run_name = document.run_layer()
     written = []
     for role, index, points in output_polylines(run, emit):
-        text = user_text(run, role, index, run_name)
-        text["curvedit.units"] = document.unit_system
+        text = user_text(run, role, index, run_name, document.unit_system)
         written.append(document.add_polyline(points, layer_index, f"CURVED.IT {role} {index}", text))
     if "mesh" in emit:
-        text = user_text(run, "mesh", 0, run_name)
-        text["curvedit.units"] = document.unit_system
+        text = user_text(run, "mesh", 0, run_name, document.unit_system)
         vertices, quads = mesh_panels(run)
         written.append(document.add_mesh(vertices, quads, layer_index, "CURVED.IT panels", text))
     if args.export_fold:

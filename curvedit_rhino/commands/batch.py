@@ -160,7 +160,7 @@ def process_file(path, out_path, options):
                 raise CurveditError(run.result.solve.message)
             layer_index, run_name = document.run_layer()
             for role, index, points in output_polylines(run):
-                text = user_text(run, role, index, run_name)
+                text = user_text(run, role, index, run_name, document.unit_system)
                 text["curvedit.setup"] = _setup_name(key)
                 document.add_polyline(points, layer_index, f"CURVED.IT {role} {index}", text)
             row.update(status="ok", error=None, layer=f"CURVED.IT::{run_name}")

@@ -212,10 +212,13 @@ def summary(run):
     return dict(run.cached_summary)
 
 
-def user_text(run, role, index, run_name):
-    """User text of a written object: its place in the network and the run's figures."""
+def user_text(run, role, index, run_name, units=None):
+    """User text of a written object: its place in the network and the run's figures.
+
+    ``units``, the document's unit system, where the caller knows it.
+    """
     s = summary(run)
-    return {
+    text = {
         "curvedit.role": role,
         "curvedit.index": str(index),
         "curvedit.run": run_name,
@@ -240,6 +243,9 @@ def user_text(run, role, index, run_name):
         "curvedit.source_folds": ",".join(s["folds"]),
         "curvedit.source_edge2": s["edge2"],
     }
+    if units is not None:
+        text["curvedit.units"] = units
+    return text
 
 
 def parse_emit(text):
