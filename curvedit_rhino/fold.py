@@ -27,7 +27,7 @@ def fold_start(network, angles_deg):
     (n, 3) float
         Start positions for the relaxation.
     """
-    return _rotate_beyond(network, network.vertices_xyz, angles_deg, lambda fold_row: network.fold_curves[fold_row - 1])
+    return _rotate_beyond(network, network.vertices_xyz, angles_deg, None)
 
 
 def refold(network, positions, angles_deg):
@@ -42,6 +42,7 @@ def refold(network, positions, angles_deg):
 
 
 def _rotate_beyond(network, positions, angles_deg, axis_polyline):
+    """Rotate the rows beyond each fold; axes on ``axis_polyline(fold_row)``, or on the flat fold curve if None."""
     flat = network.rows()
     rows, columns = network.grid_shape
     out = network.rows(positions).copy()
@@ -57,11 +58,10 @@ def _rotate_beyond(network, positions, angles_deg, axis_polyline):
         lift = np.einsum("ij,j->i", geometry.cross(flat_tangent, flat_beyond - flat_foot), network.normal)
         sign = np.where(lift >= 0, 1.0, -1.0)
         moving = out[beyond].reshape(-1, 3)
-        polyline = axis_polyline(fold_row)
-        if polyline is network.fold_curves[fold_row - 1]:
+        if axis_polyline is None:
             foot, tangent = flat_foot, flat_tangent
         else:
-            foot, tangent, _ = geometry.closest_points_on_polyline(polyline, moving)
+            foot, tangent, _ = geometry.closest_points_on_polyline(axis_polyline(fold_row), moving)
         rotated = geometry.rotate_about_axes(moving, foot, tangent, sign * np.radians(angle))
         out[beyond] = rotated.reshape(rows - fold_row - 1, columns, 3)
     return out.reshape(-1, 3)
