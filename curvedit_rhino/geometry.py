@@ -487,7 +487,7 @@ def dihedral(a, d, b, c, gradient=True):
         d angle / d a, d b, d c, d d.
     """
     e = d - a
-    length = np.linalg.norm(e, axis=1)
+    length = np.sqrt(np.einsum("ij,ij->i", e, e))
     unit = e / length[:, None]
     n1 = cross(a - b, d - b)
     n2 = cross(d - c, a - c)

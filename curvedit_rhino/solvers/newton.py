@@ -47,6 +47,7 @@ from ..threads import blas_threads_for
 from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
+from ..geometry import dihedral
 
 
 class Conditions:
@@ -90,13 +91,14 @@ class Conditions:
         # row of J is a gradient 3-vector per such "slot". Slots are listed
         # lengths' first ends, lengths' second ends, then cells' corners.
         self.n_points = len(network.vertices_xyz)
+        # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
+        self.panels = PanelFlatness(network, self.cells)
         self.slot_vertex = np.concatenate([self.edges[:, 0], self.edges[:, 1]] +
-                                          [self.cells[:, k] for k in range(4)]).astype(np.int32)
+                                          [self.panels.corners[:, k] for k in range(4)]).astype(np.int32)
         self.slot_condition = np.concatenate([self.row_len, self.row_len] +
                                              [self.row_cell] * 4).astype(np.int32)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
-        self._pairs()
-        self.panels = PanelFlatness(network, self.cells)
+        self._layout()
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
@@ -126,84 +128,153 @@ class Conditions:
 
     def times(self, G, field):
         """J_band times a displacement field (n, 3): (conditions,) float."""
-        dots = np.einsum("ij,ij->i", G, field[self.slot_vertex])
-        return np.bincount(self.slot_condition, weights=dots, minlength=self.count)
+        dots = [np.einsum("ikn,in->kn", g, field[group.vertices].T) for group, g in zip(self.groups, G)]
+        return np.bincount(np.concatenate([group.conditions.ravel() for group in self.groups]),
+                           weights=np.concatenate([d.ravel() for d in dots]), minlength=self.count + 1)[:self.count]
 
-    def _pairs(self):
-        """Which gradient blocks meet in J J^T, and where in its band they go.
+    def _layout(self):
+        """The slots grouped by particle, and where the products of their gradients go in J J^T's band.
 
-        (J J^T)[a, b] is the sum, over the particles conditions a and b share,
-        of the dot products of their gradients there. The pairs of slots on
-        the same particle are listed once; their band positions follow.
+        (J J^T)[a, b] is the sum, over the particles conditions a and b
+        share, of the dot products of their gradients there. The particles
+        are grouped by how many (free) slots they carry; in a group of k slots
+        each, the slot gradients are stored as a (3, k, particles) array, so
+        that the k (k + 1) / 2 products of a particle's slots are products of
+        contiguous rows, and J^T y is a sum over k. The band position of every
+        product is found once here and kept (the pattern does not change).
         """
-        vertex = self.slot_vertex
-        slots = np.arange(len(vertex), dtype=np.int32)
+        n_slots = len(self.slot_vertex)
+        slots = np.arange(n_slots, dtype=np.int32)
         if self.slot_free is not None:
             slots = slots[self.slot_free]
-        order = np.argsort(vertex[slots], kind="stable")
+        order = np.argsort(self.slot_vertex[slots], kind="stable")
         slots = slots[order]
-        vertex = vertex[slots]
+        vertex = self.slot_vertex[slots]
         del order
-        ends = np.searchsorted(vertex, vertex, side="right").astype(np.int32)
-        position = np.arange(len(slots), dtype=np.int32)
-        groups = [np.nonzero(position + offset < ends)[0] for offset in range(int((ends - position).max()))]
-        total = sum(len(g) for g in groups)
-        first = np.empty(total, dtype=np.int32)
-        second = np.empty(total, dtype=np.int32)
-        at = 0
-        for offset, k in enumerate(groups):
-            first[at:at + len(k)] = slots[k]
-            second[at:at + len(k)] = slots[k + offset]
-            at += len(k)
-        del groups, position, ends, vertex, slots
-        a, b = self.slot_condition[first], self.slot_condition[second]
-        row, col = np.minimum(a, b), np.maximum(a, b)
-        del a, b
-        self.band = int((col - row).max()) if len(row) else 0
+        counts = np.bincount(vertex, minlength=self.n_points)
+        local = np.arange(len(slots)) - (np.cumsum(counts) - counts)[vertex]
+        # One padded (k, particles) table per group; a group too small to pay
+        # for its own products joins the next larger one (padded with a zero slot).
+        sizes = np.bincount(counts)
+        present = np.nonzero(sizes[1:])[0] + 1
+        bounds = [k for k in present[:-1] if sizes[k] * k >= GROUP_MIN_SLOTS] + list(present[-1:])
+        condition_of = np.append(self.slot_condition, self.count)
+        self.groups = []
+        column = np.empty(self.n_points, dtype=np.int64)
+        low = 0
+        for high in bounds:
+            # Particles with low < slots <= high: a table of high rows.
+            members = np.nonzero((counts > low) & (counts <= high))[0].astype(np.int32)
+            low = high
+            column.fill(-1)
+            column[members] = np.arange(len(members))
+            mine = column[vertex] >= 0
+            table = np.full((high, len(members)), n_slots, dtype=np.int32)
+            table[local[mine], column[vertex[mine]]] = slots[mine]
+            self.groups.append(_Group(members, table, condition_of[table]))
+        del slots, vertex, local, counts
+        # The bandwidth: the widest spread of the conditions that meet on one particle.
+        band = 0
+        for group in self.groups:
+            c = group.conditions
+            if c.size:
+                real = c < self.count
+                band = max(band, int((np.where(real, c, -1).max(axis=0) - np.where(real, c, self.count).min(axis=0)).max()))
+        self.band = band
         # Index into the band stored column by column (Fortran order, as LAPACK
-        # takes it without a copy): column col, row band + row - col.
-        # int64, numpy.bincount's own index type: no converted copy at the peak.
-        target = col.astype(np.int64) * (self.band + 1) + (self.band + row - col)
-        del row, col
-        order = np.argsort(target, kind="stable")
-        self.pair_first, self.pair_second, self.pair_target = first[order], second[order], target[order]
+        # takes it without a copy): column col, row band + row - col; products
+        # of a padding slot go to one place past the end. int64, bincount's own
+        # index type: no converted copy at the peak.
+        outside = (band + 1) * self.count
+        total = sum(len(g.conditions) * (len(g.conditions) + 1) // 2 * len(g.vertices) for g in self.groups)
+        self.pair_target = np.empty(total, dtype=np.int64)
+        at = 0
+        for group in self.groups:
+            c = group.conditions
+            padding = c >= self.count
+            for k in range(len(c)):
+                a, b = c[k][None, :], c[k:]
+                t = self.pair_target[at:at + b.size].reshape(b.shape)
+                at += b.size
+                # col * (band + 1) + band + row - col, with row, col the smaller and larger of a, b.
+                np.maximum(a, b, out=t)
+                t *= band
+                t += np.minimum(a, b)
+                t += band
+                t[padding[k][None, :] | padding[k:]] = outside
 
-    def gradients(self, x):
-        """Rows of J, one 3-vector per slot, (slots, 3): d residual / d particle."""
-        spring = self.lengths.gradient_blocks(x)
-        hinge = self.panels.gradient_blocks(x)
-        G = np.concatenate([spring[:, 0:3], spring[:, 3:6],
-                            hinge[:, 0:3], hinge[:, 3:6], hinge[:, 6:9], hinge[:, 9:12]])
+    def _slot_gradients(self, x):
+        """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
+        # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place.
+        spring = self.lengths.vectors(x) / self.rest[:, None]
+        a, b, c, d = self.panels._points(x)
+        _, hinge = dihedral(a, d, b, c, gradient=True)
+        del a, b, c, d
+        n_len, n_cell = len(spring), len(self.cells)
+        G = np.empty((3, 2 * n_len + 4 * n_cell + 1))
+        np.negative(spring.T, out=G[:, :n_len])
+        G[:, n_len:2 * n_len] = spring.T
+        del spring
+        scale = self.cell_scale[:, None]
+        for k, g in enumerate(hinge):
+            np.multiply(g, scale, out=g)
+            G[:, 2 * n_len + k * n_cell:2 * n_len + (k + 1) * n_cell] = g.T
+        G[:, -1] = 0.0
         if self.slot_free is not None:
-            G[~self.slot_free] = 0.0
+            G[:, :-1][:, ~self.slot_free] = 0.0
         return G
 
-    def normal_matrix(self, G, mu, chunk=1 << 16):
+    def gradients(self, x):
+        """Rows of J per particle group: a list of (3, k, particles) float (:meth:`_layout`)."""
+        G = self._slot_gradients(x)
+        return [np.take(G, group.slots, axis=1) for group in self.groups]
+
+    def normal_matrix(self, G, mu):
         """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions)."""
-        flat = G
-        products = np.empty(len(self.pair_first))
-        for start in range(0, len(products), chunk):
-            sl = slice(start, start + chunk)
-            products[sl] = np.einsum("ij,ij->i", flat[self.pair_first[sl]], flat[self.pair_second[sl]])
-        ab = np.bincount(self.pair_target, weights=products, minlength=(self.band + 1) * self.count)
-        ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
+        products = np.empty(len(self.pair_target))
+        at = 0
+        for g in G:
+            k_slots, members = g.shape[1], g.shape[2]
+            for k in range(k_slots):
+                rows = (k_slots - k) * members
+                np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
+                at += rows
+        ab = np.bincount(self.pair_target, weights=products, minlength=(self.band + 1) * self.count + 1)
+        del products
+        ab = ab[:-1].reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         ab[self.band] += mu
         return ab
 
     def transpose_times(self, G, y):
         """J^T y as (particles, 3)."""
-        weight = y[self.slot_condition]
-        return np.column_stack([np.bincount(self.slot_vertex, weights=G[:, k] * weight, minlength=self.n_points)
-                                for k in range(3)])
+        y = np.append(y[:self.count], 0.0)
+        out = np.zeros((self.n_points, 3))
+        for group, g in zip(self.groups, G):
+            out[group.vertices] = np.einsum("ikn,kn->ni", g, y[group.conditions])
+        return out
 
     def jacobian(self, x):
         """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
         import scipy.sparse
 
-        G = self.gradients(x)
+        G = self._slot_gradients(x)[:, :-1].T
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+class _Group:
+    """Particles with the same number of slots: their slots and conditions as (k, particles) tables."""
+
+    __slots__ = ("vertices", "slots", "conditions")
+
+    def __init__(self, vertices, slots, conditions):
+        self.vertices, self.slots, self.conditions = vertices, slots, conditions
+
+
+#: A group of particles with this many slots in all or fewer joins the next
+#: larger group (padded): few tables, few products on padding.
+GROUP_MIN_SLOTS = 4096
 
 
 class NormalEquations:

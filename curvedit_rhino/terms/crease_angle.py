@@ -40,7 +40,7 @@ class HeldCreaseAngle:
 
     def values(self, x):
         """Mean crease angle per fold, radians, (f,) float."""
-        return np.array([s * np.mean(dihedral(x[a], x[d], x[b], x[c], False)[0])
+        return np.array([s * np.mean(dihedral(*(np.take(x, i, axis=0) for i in (a, d, b, c)), False)[0])
                          for s, (a, d, b, c) in zip(self.sign, self.rows)])
 
     def residual(self, x):
@@ -52,7 +52,7 @@ class HeldCreaseAngle:
         out = []
         n = len(x)
         for s, scale, (a, d, b, c) in zip(self.sign, self.scale, self.rows):
-            _, grads = dihedral(x[a], x[d], x[b], x[c], True)
+            _, grads = dihedral(*(np.take(x, i, axis=0) for i in (a, d, b, c)), True)
             index = np.concatenate([a, b, c, d])
             g = np.concatenate(grads)
             field = np.column_stack([np.bincount(index, weights=g[:, k], minlength=n) for k in range(3)])

@@ -38,14 +38,19 @@ class PanelFlatness:
         height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal
         height_c = np.linalg.norm(cross(c - a, d - a), axis=1) / diagonal
         self.scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
+        # Each corner's indices contiguous: numpy.take of rows from them is twice as fast as corners[:, k].
+        self._corner = [np.ascontiguousarray(self.corners[:, k]) for k in range(4)]
+
+    def _points(self, x):
+        return (np.take(x, index, axis=0) for index in self._corner)
 
     def residual(self, x):
-        a, b, c, d = (x[self.corners[:, k]] for k in range(4))
+        a, b, c, d = self._points(x)
         return dihedral(a, d, b, c, gradient=False)[0] * self.scale
 
     def gradient_blocks(self, x):
         """(cells, 12) float: d residual / d (a, b, c, d) of each cell, in the order of ``cells``."""
-        a, b, c, d = (x[self.corners[:, k]] for k in range(4))
+        a, b, c, d = self._points(x)
         _, (ga, gb, gc, gd) = dihedral(a, d, b, c, gradient=True)
         blocks = np.stack([ga, gb, gc, gd], axis=1) * self.scale[:, None, None]
         if np.any(self.swapped):

@@ -29,14 +29,17 @@ class SpringLengths:
     def __init__(self, edges_vertices, edges_restlength):
         self.edges = np.asarray(edges_vertices)
         self.rest = np.asarray(edges_restlength, dtype=float)
+        # Each end's indices contiguous: numpy.take of rows from them is twice as fast as edges[:, k].
+        self._first, self._second = (np.ascontiguousarray(end) for end in self.edges.reshape(-1, 2).T)
 
     def vectors(self, x):
         """(m, 3) float: second end minus first end."""
-        return x[self.edges[:, 1]] - x[self.edges[:, 0]]
+        return np.take(x, self._second, axis=0) - np.take(x, self._first, axis=0)
 
     def strains(self, x):
         """(m,) float: (D - d) / d."""
-        return np.linalg.norm(self.vectors(x), axis=1) / self.rest - 1.0
+        e = self.vectors(x)
+        return np.sqrt(np.einsum("ij,ij->i", e, e)) / self.rest - 1.0
 
     def forces(self, x, stiffness=1.0):
         """(n, 3) float: sum over springs of stiffness * (D - d) along each spring, pulling its ends together.
@@ -45,12 +48,12 @@ class SpringLengths:
         ``1 / d`` the elastic force of springs of axial stiffness EA = 1.
         """
         vec = self.vectors(x)
-        length = np.linalg.norm(vec, axis=1)
-        pull = (stiffness * (length - self.rest) / length)[:, None] * vec
+        length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
+        pull = ((stiffness * (length - self.rest) / length)[:, None] * vec).T
         # bincount, not numpy.add.at: the same sums, an order of magnitude faster.
         n = len(x)
-        return np.column_stack([np.bincount(self.edges[:, 0], weights=pull[:, k], minlength=n)
-                                - np.bincount(self.edges[:, 1], weights=pull[:, k], minlength=n) for k in range(3)])
+        return np.column_stack([np.bincount(self._first, weights=pull[k], minlength=n)
+                                - np.bincount(self._second, weights=pull[k], minlength=n) for k in range(3)])
 
     def residual(self, x):
         """(m,) float: (D^2 - d^2) / (2 d), a length that vanishes with D - d."""
