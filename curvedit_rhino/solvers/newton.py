@@ -144,6 +144,7 @@ class Conditions:
         product is found once here and kept (the pattern does not change).
         """
         n_slots = len(self.slot_vertex)
+        columns = self.network.grid_shape[1]
         slots = np.arange(n_slots, dtype=np.int32)
         if self.slot_free is not None:
             slots = slots[self.slot_free]
@@ -165,6 +166,7 @@ class Conditions:
         for high in bounds:
             # Particles with low < slots <= high: a table of high rows.
             members = np.nonzero((counts > low) & (counts <= high))[0].astype(np.int32)
+            members = members[np.argsort(members % columns, kind="stable")]  # by grid column: see the blocks
             low = high
             column.fill(-1)
             column[members] = np.arange(len(members))
@@ -182,26 +184,43 @@ class Conditions:
                 band = max(band, int((np.where(real, c, -1).max(axis=0) - np.where(real, c, self.count).min(axis=0)).max()))
         self.band = band
         # Index into the band stored column by column (Fortran order, as LAPACK
-        # takes it without a copy): column col, row band + row - col; products
-        # of a padding slot go to one place past the end. int64, bincount's own
-        # index type: no converted copy at the peak.
-        outside = (band + 1) * self.count
+        # takes it without a copy): column col, row band + row - col. The
+        # products are summed a block of grid columns at a time, each block
+        # into its own stretch of the band: a small bincount, in cache, and
+        # no array of all products at once. Its indices are kept relative to
+        # the stretch (int32), those of padding slots one past its end.
+        group_columns = [group.vertices % columns for group in self.groups]
+        bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
+        cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
         total = sum(len(g.conditions) * (len(g.conditions) + 1) // 2 * len(g.vertices) for g in self.groups)
-        self.pair_target = np.empty(total, dtype=np.int64)
+        self.pair_target = np.empty(total, dtype=np.int32)
+        self.blocks = []
         at = 0
-        for group in self.groups:
-            c = group.conditions
-            padding = c >= self.count
-            for k in range(len(c)):
-                a, b = c[k][None, :], c[k:]
-                t = self.pair_target[at:at + b.size].reshape(b.shape)
-                at += b.size
-                # col * (band + 1) + band + row - col, with row, col the smaller and larger of a, b.
-                np.maximum(a, b, out=t)
-                t *= band
-                t += np.minimum(a, b)
-                t += band
-                t[padding[k][None, :] | padding[k:]] = outside
+        for block in range(len(bounds) - 1):
+            parts, pieces = [], []
+            for index, (group, cut) in enumerate(zip(self.groups, cuts)):
+                m0, m1 = int(cut[block]), int(cut[block + 1])
+                if m1 == m0:
+                    continue
+                parts.append((index, m0, m1))
+                c = group.conditions[:, m0:m1].astype(np.int64)
+                padding = c >= self.count
+                for k in range(len(c)):
+                    a, b = c[k][None, :], c[k:]
+                    # col * (band + 1) + band + row - col, with row, col the smaller and larger of a, b.
+                    t = np.maximum(a, b) * band + np.minimum(a, b) + band
+                    t[padding[k][None, :] | padding[k:]] = -1
+                    pieces.append(t.ravel())
+            if not parts:
+                continue
+            t = np.concatenate(pieces)
+            real = t >= 0
+            base = int(t[real].min()) if np.any(real) else 0
+            size = int(t[real].max()) - base + 1 if np.any(real) else 0
+            t = np.where(real, t - base, size)
+            self.pair_target[at:at + len(t)] = t
+            self.blocks.append((at, at + len(t), base, size, parts))
+            at += len(t)
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
@@ -231,17 +250,20 @@ class Conditions:
 
     def normal_matrix(self, G, mu):
         """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions)."""
-        products = np.empty(len(self.pair_target))
-        at = 0
-        for g in G:
-            k_slots, members = g.shape[1], g.shape[2]
-            for k in range(k_slots):
-                rows = (k_slots - k) * members
-                np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
-                at += rows
-        ab = np.bincount(self.pair_target, weights=products, minlength=(self.band + 1) * self.count + 1)
-        del products
-        ab = ab[:-1].reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
+        ab = np.zeros((self.band + 1) * self.count)
+        for start, stop, base, size, parts in self.blocks:
+            products = np.empty(stop - start)
+            at = 0
+            for index, m0, m1 in parts:
+                g = G[index][:, :, m0:m1]
+                k_slots, members = g.shape[1], m1 - m0
+                for k in range(k_slots):
+                    rows = (k_slots - k) * members
+                    np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
+                    at += rows
+            ab[base:base + size] += np.bincount(self.pair_target[start:stop], weights=products,
+                                                minlength=size + 1)[:size]
+        ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         ab[self.band] += mu
         return ab
 
@@ -275,6 +297,8 @@ class _Group:
 #: A group of particles with this many slots in all or fewer joins the next
 #: larger group (padded): few tables, few products on padding.
 GROUP_MIN_SLOTS = 4096
+#: Grid columns whose products J J^T sums at a time (:meth:`Conditions.normal_matrix`).
+BLOCK_COLUMNS = 2048
 
 
 class NormalEquations:

@@ -30,11 +30,15 @@ class SpringLengths:
         self.edges = np.asarray(edges_vertices)
         self.rest = np.asarray(edges_restlength, dtype=float)
         # Each end's indices contiguous: numpy.take of rows from them is twice as fast as edges[:, k].
-        self._first, self._second = (np.ascontiguousarray(end) for end in self.edges.reshape(-1, 2).T)
+        # (int32 when it holds them: half the memory, and numpy.take is as fast.)
+        index = np.int32 if len(self.edges) and self.edges.max() < 2**31 - 1 else np.int64
+        self._first, self._second = (np.ascontiguousarray(end, dtype=index) for end in self.edges.reshape(-1, 2).T)
 
     def vectors(self, x):
         """(m, 3) float: second end minus first end."""
-        return np.take(x, self._second, axis=0) - np.take(x, self._first, axis=0)
+        e = np.take(x, self._second, axis=0)
+        e -= np.take(x, self._first, axis=0)
+        return e
 
     def strains(self, x):
         """(m,) float: (D - d) / d."""
