@@ -471,6 +471,11 @@ def main(argv=None, stdout=None, stderr=None, stdin=None):
     if args.command is None:
         parser.print_help(stderr)
         return EXIT_BAD_INPUT
+    if "numpy" not in sys.modules:
+        # The command runs BLAS on one thread (below); said before numpy is
+        # imported, OpenBLAS does not start the thread pool it would then
+        # idle (about 50 ms of the start-up; a value the user set is kept).
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from .threads import blas_threads_for
 
     try:

@@ -181,7 +181,8 @@ class Conditions:
             c = group.conditions
             if c.size:
                 real = c < self.count
-                band = max(band, int((np.where(real, c, -1).max(axis=0) - np.where(real, c, self.count).min(axis=0)).max()))
+                spread = np.where(real, c, -1).max(axis=0) - np.where(real, c, self.count).min(axis=0)
+                band = max(band, int(spread.max()))
         self.band = band
         # Index into the band stored column by column (Fortran order, as LAPACK
         # takes it without a copy): column col, row band + row - col. The

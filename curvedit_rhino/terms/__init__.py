@@ -9,10 +9,22 @@ solver moves along them); a solver is "these terms, this step rule".
 - :class:`HingeBending` (:mod:`.bending`): a triangulated sheet's discrete hinge energy.
 - :class:`SheetCreaseHold` (:mod:`.sheet_crease`): a triangulated sheet's crease angles.
 """
-from .bending import HingeBending
 from .crease_angle import HeldCreaseAngle
 from .flatness import PanelFlatness
 from .lengths import SpringLengths
-from .sheet_crease import SheetCreaseHold
+
+
+def __getattr__(name):
+    # The sheet model's terms, imported when it asks: the grid fold does without them (20 ms of its start-up).
+    if name == "HingeBending":
+        from .bending import HingeBending
+
+        return HingeBending
+    if name == "SheetCreaseHold":
+        from .sheet_crease import SheetCreaseHold
+
+        return SheetCreaseHold
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["HeldCreaseAngle", "HingeBending", "PanelFlatness", "SheetCreaseHold", "SpringLengths"]
