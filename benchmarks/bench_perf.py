@@ -250,7 +250,7 @@ sys.exit(code)
 """
 
 
-def point_startup(repeats, tmp):
+def point_startup(repeats, tmp, installed=None):
     say("## 4. Start-up (fold of fig10_b, 20 divisions, 60 degrees, end to end)")
     say()
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -263,8 +263,23 @@ def point_startup(repeats, tmp):
                  "--edge2", "edge2", "--divisions", "20", "--angle", "60", "-o", str(Path(tmp) / "x.3dm")]
     plain = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env)
     bulk = run_seconds([py, "-c", BULK_FOLD, *fold_args], repeats, env)
+    # The former start-up: OpenBLAS starting its pool of one thread per core at numpy's import.
+    pooled = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats,
+                         dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())))
     rows.append(["curvedit fold (PointAt sampling, as the CLI is now)", f"{plain:.3f}"])
     rows.append(["curvedit fold with bulk NURBS sampling wired", f"{bulk:.3f}"])
+    rows.append([f"curvedit fold, OpenBLAS pool of {os.cpu_count()} started at import (former)", f"{pooled:.3f}"])
+    if installed:
+        # A non-editable install (its own byte code, no editable finder): the user's case.
+        env_installed = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        exe = [installed, "-m", "curvedit_rhino.cli", *fold_args]
+        rows.append(["curvedit fold, non-editable install", f"{run_seconds(exe, repeats, env_installed):.3f}"])
+        rows.append(["python -c pass, non-editable install's interpreter",
+                     f"{run_seconds([installed, '-c', 'pass'], repeats, env_installed):.3f}"])
+        rows.append([f"curvedit fold, non-editable install, OpenBLAS pool of {os.cpu_count()} (former)",
+                     f"{run_seconds(exe, repeats, dict(env_installed, OPENBLAS_NUM_THREADS=str(os.cpu_count()))):.3f}"])
+    rows.append(["python -c pass (this interpreter, PYTHONPATH=worktree)",
+                 f"{run_seconds([py, '-c', 'pass'], repeats, env):.3f}"])
     done = subprocess.run([py, "-c", BULK_FOLD, *fold_args], check=True, capture_output=True, text=True, env=env)
     say(f"({load()}; one process per row, min of {repeats})")
     say()
@@ -363,6 +378,85 @@ def closest_window(polyline, queries, window=4):
     return seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]
 
 
+class FormerAssembly:
+    """The former J J^T assembly and J^T y (a copy, for comparison): pairs of slots gathered, one bincount.
+
+    Built from a :class:`newton.Conditions`; works on its slot gradients, (slots, 3).
+    """
+
+    def __init__(self, conditions):
+        self.c = conditions
+        vertex = conditions.slot_vertex
+        slots = np.arange(len(vertex), dtype=np.int32)
+        if conditions.slot_free is not None:
+            slots = slots[conditions.slot_free]
+        slots = slots[np.argsort(vertex[slots], kind="stable")]
+        vertex = vertex[slots]
+        ends = np.searchsorted(vertex, vertex, side="right").astype(np.int32)
+        position = np.arange(len(slots), dtype=np.int32)
+        groups = [np.nonzero(position + offset < ends)[0] for offset in range(int((ends - position).max()))]
+        first = np.concatenate([slots[k] for k in groups])
+        second = np.concatenate([slots[k + offset] for offset, k in enumerate(groups)])
+        a, b = conditions.slot_condition[first], conditions.slot_condition[second]
+        row, col = np.minimum(a, b), np.maximum(a, b)
+        band = conditions.band
+        target = col.astype(np.int64) * (band + 1) + (band + row - col)
+        order = np.argsort(target, kind="stable")
+        self.first, self.second, self.target = first[order], second[order], target[order]
+
+    def gradients(self, x):
+        return np.ascontiguousarray(self.c._slot_gradients(x)[:, :-1].T)
+
+    def normal_matrix(self, G, mu, chunk=1 << 16):
+        products = np.empty(len(self.first))
+        for start in range(0, len(products), chunk):
+            sl = slice(start, start + chunk)
+            products[sl] = np.einsum("ij,ij->i", G[self.first[sl]], G[self.second[sl]])
+        c = self.c
+        ab = np.bincount(self.target, weights=products, minlength=(c.band + 1) * c.count)
+        ab = ab.reshape(c.count, c.band + 1).T
+        ab[c.band] += mu
+        return ab
+
+    def transpose_times(self, G, y):
+        c = self.c
+        weight = y[c.slot_condition]
+        return np.column_stack([np.bincount(c.slot_vertex, weights=G[:, k] * weight, minlength=c.n_points)
+                                for k in range(3)])
+
+
+def point_assembly(divisions, repeats):
+    """The J J^T assembly and J^T y, former (pairs gathered) against new (slot tables), same gradients."""
+    from benchmarks.bench_scaling import s_curves
+
+    setup = fold_polylines(s_curves(max(4000, 8 * divisions)), divisions=divisions, angle=60.0, max_iterations=0)
+    x = setup.start
+    with blas(1):
+        t_new_init, conditions = best_of(1, lambda: newton.Conditions(setup.network))
+        t_old_init, former = best_of(1, lambda: FormerAssembly(conditions))
+        G_new = conditions.gradients(x)
+        G_old = former.gradients(x)
+        t_new_g, _ = best_of(repeats, lambda: conditions.gradients(x))
+        t_new_nm, ab_new = best_of(repeats, lambda: conditions.normal_matrix(G_new, 0.0))
+        t_old_nm, ab_old = best_of(repeats, lambda: former.normal_matrix(G_old, 0.0))
+        y = np.random.default_rng(0).standard_normal(conditions.count)
+        t_new_tt, tt_new = best_of(repeats, lambda: conditions.transpose_times(G_new, y))
+        t_old_tt, tt_old = best_of(repeats, lambda: former.transpose_times(G_old, y))
+    gap_nm = np.abs(ab_new - ab_old).max() / np.abs(ab_old).max()
+    gap_tt = np.abs(tt_new - tt_old).max() / np.abs(tt_old).max()
+    say(f"J J^T assembly and J^T y at {divisions} divisions ({conditions.count} conditions; one BLAS thread, "
+        f"{load()}):")
+    say()
+    table(["what", "former (pairs of slots) ms", "new (slot tables, column blocks) ms", "ratio",
+           "largest difference / largest entry"],
+          [["J J^T in band storage", f"{t_old_nm * 1e3:.1f}", f"{t_new_nm * 1e3:.1f}", f"{t_old_nm / t_new_nm:.1f}x",
+            f"{gap_nm:.1e}"],
+           ["J^T y", f"{t_old_tt * 1e3:.1f}", f"{t_new_tt * 1e3:.1f}", f"{t_old_tt / t_new_tt:.1f}x", f"{gap_tt:.1e}"],
+           ["index structures, once per solve", f"{t_old_init * 1e3:.0f} (pairs alone)",
+            f"{t_new_init * 1e3:.0f} (all of Conditions)", "", ""],
+           ["gradients (new: into the slot tables)", "", f"{t_new_g * 1e3:.1f}", "", ""]])
+
+
 def point_size(divisions_list, repeats):
     import scipy.linalg
 
@@ -424,6 +518,7 @@ def point_size(divisions_list, repeats):
     say("The time per iteration includes the continuation's geometry (the fold start and refolds), the "
         "gradients, the assembly of J J^T, the chord corrections and the monitor's strain checks.")
     say()
+    point_assembly(divisions_list[0], repeats)
 
 
 def main(argv=None):
@@ -433,6 +528,8 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="smaller sizes (a minute or so)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--markdown", metavar="FILE")
+    parser.add_argument("--installed", metavar="PYTHON",
+                        help="the python of a venv with a non-editable install (pip install .), for point 4")
     args = parser.parse_args(argv)
     say("# Performance at every size (issue 15): former against new, one run")
     say()
@@ -443,7 +540,7 @@ def main(argv=None):
         point_strip(args.repeats)
         point_held(512 if args.quick else 2048, 1 if not args.quick else args.repeats)
         point_threads(args.repeats)
-        point_startup(args.repeats, tmp)
+        point_startup(args.repeats, tmp, args.installed)
         point_crossing(args.repeats, 20_000 if args.quick else 200_000)
         point_size([2000, 20000] if args.quick else [20000, 100000], args.repeats)
     say(f"Whole run: {time.perf_counter() - t0:.0f} s; {load()} at the end.")
