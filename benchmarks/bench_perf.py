@@ -260,7 +260,8 @@ def point_startup(repeats, tmp, installed=None):
         seconds = run_seconds([py, "-c", f"import {module}"], repeats, env)
         rows.append([f"python -c 'import {module}'", f"{seconds:.3f}"])
     fold_args = ["fold", str(ROOT / "samples_3dm" / "fig10_b.3dm"), "--edge1", "edge1", "--fold", "fold",
-                 "--edge2", "edge2", "--divisions", "20", "--angle", "60", "-o", str(Path(tmp) / "x.3dm")]
+                 "--edge2", "edge2", "--divisions", "20", "--angle", "60", "-o", str(Path(tmp) / "x.3dm"),
+                 "--overwrite"]
     plain = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env)
     bulk = run_seconds([py, "-c", BULK_FOLD, *fold_args], repeats, env)
     # The former start-up: OpenBLAS starting its pool of one thread per core at numpy's import.
