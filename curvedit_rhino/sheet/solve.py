@@ -55,6 +55,7 @@ import numpy as np
 from ..solvers.monitor import Monitor
 from ..solvers.stops import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
 from ..terms import HingeBending, SheetCreaseHold, SpringLengths
+from .augmented import SheetCurvature, inertia_factor
 from .model import VALLEY_SIGN
 
 
@@ -171,22 +172,106 @@ class SheetConditions:
         return scipy.sparse.vstack([J_len, self.hold.jacobian(x), self.join, self.pin], format="csr")
 
 
-class KKT:
-    """A factored KKT matrix [[M, J^T], [J, -delta I]] (SuperLU, symmetric mode)."""
+def _qdldl():
+    """The qdldl module (the ``fast`` extra), or None."""
+    try:
+        import qdldl
+    except ImportError:
+        return None
+    return qdldl
 
-    def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A"):
+
+class KKT:
+    """A factored KKT matrix [[M, J^T], [J, -delta I]].
+
+    The matrix is quasi-definite (M positive definite, delta > 0), so it has an
+    LDL^T factorisation in any symmetric order without pivoting: by QDLDL (the
+    ``fast`` extra, ``pip install "curvedit-rhino[fast]"``) where installed,
+    else by SuperLU in symmetric mode (about 2.5 times slower, measured in
+    docs/sheet_method.md).
+    """
+
+    def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A", factorizer="auto"):
         import scipy.sparse
-        import scipy.sparse.linalg
 
         self.nx = M.shape[0]
         K = scipy.sparse.bmat([[M, J.T], [J, -delta * scipy.sparse.identity(J.shape[0])]], format="csc")
-        self.lu = scipy.sparse.linalg.splu(K, permc_spec=ordering, diag_pivot_thresh=0.0,
-                                           options={"SymmetricMode": True})
+        qdldl = _qdldl() if factorizer in ("auto", "qdldl") else None
+        if factorizer == "qdldl" and qdldl is None:
+            raise ImportError("factorizer='qdldl' needs the qdldl package: pip install \"curvedit-rhino[fast]\"")
+        self.rows = J.shape[0]
+        self.K = K
+        if qdldl is not None:
+            solver = qdldl.Solver(K)  # RuntimeError at a zero pivot
+            self._solve = solver.solve
+            self._pivots = lambda: solver.factors()[1]
+        else:
+            import scipy.sparse.linalg
 
-    def solve(self, g, c):
-        """(dx, y) for the right-hand side [-g; -c]."""
-        z = self.lu.solve(np.concatenate([-g, -c]))
+            lu = scipy.sparse.linalg.splu(K, permc_spec=ordering, diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
+            self._solve = lu.solve
+            self._pivots = lambda: lu.U.diagonal()
+
+    def inertia_ok(self):
+        """Whether exactly ``rows(J)`` pivots are negative: M is then positive definite on J's null space
+        (Sylvester's law of inertia; the factorisation is symmetric, without pivoting)."""
+        pivots = self._pivots()
+        return bool(np.all(np.isfinite(pivots))) and int(np.count_nonzero(pivots < 0)) == self.rows
+
+    def solve(self, g, c, refine=2):
+        """(dx, y) for the right-hand side [-g; -c], with steps of iterative refinement.
+
+        Without pivoting, and with the conditions' rows dependent wherever the sheet is flat, one
+        solve can be inaccurate (relative residual 1e-4 measured); refinement with the same factor
+        brings it to roundoff where the factor is fair.
+        """
+        rhs = np.concatenate([-g, -c])
+        z = self._solve(rhs)
+        norm = float(np.abs(rhs).max()) or 1.0
+        for _ in range(refine):
+            residual = rhs - self.K @ z
+            if not np.all(np.isfinite(residual)) or float(np.abs(residual).max()) <= 1e-14 * norm:
+                break
+            z = z + self._solve(residual)
         return z[:self.nx], z[self.nx:]
+
+
+class KeepAssignment:
+    """The bending plus a one-sided penalty on crease edges folding against their assignment (experiment)."""
+
+    def __init__(self, bending, sheet, margin, weight):
+        self.inner = bending
+        self.hinges_all = sheet.hinges
+        idx = np.concatenate([sheet.crease_hinges(k) for k in range(len(sheet.crease_edges))])
+        self.crease = sheet.hinges[idx]
+        self.sign = np.concatenate([np.sign(t) for t in sheet.crease_targets]) * VALLEY_SIGN
+        self.want = np.concatenate([np.abs(np.radians(t)) for t in sheet.crease_targets]) * margin
+        self.root = np.sqrt(weight * float(np.mean(bending.root ** 2))) if len(bending.root) else 1.0
+        self.hinges = bending.hinges
+
+    def _angles(self, x):
+        from ..geometry import dihedral
+
+        a, d, b, c = (x[self.crease[:, k]] for k in range(4))
+        return self.sign * dihedral(a, d, b, c, gradient=False)[0]
+
+    def residual(self, x):
+        short = np.maximum(self.want - self._angles(x), 0.0)
+        return np.concatenate([self.inner.residual(x), self.root * short])
+
+    def energy(self, x):
+        r = self.residual(x)
+        return float(r @ r)
+
+    def jacobian(self, x):
+        import scipy.sparse
+
+        from ..terms.bending import hinge_jacobian
+
+        active = (self.want - self._angles(x)) > 0
+        scale = np.where(active, -self.root * self.sign, 0.0)
+        return scipy.sparse.vstack([self.inner.jacobian(x), hinge_jacobian(x, self.crease, scale)], format="csr")
 
 
 def _targets(sheet, fraction):
@@ -195,11 +280,13 @@ def _targets(sheet, fraction):
 
 # Too complex by the project's measure (C901): its phases are closures sharing one solve's counters,
 # factor and monitor; splitting them into a solver class is the next round's (see docs/sheet_method.md).
-def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
+def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 tol_strain=1e-9, max_seconds=60.0, max_iterations=2000,
-                step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-6, metric="bending",
+                step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
-                mu_min_end=1e8, mu_factor=10.0, trace=None):
+                mu_min_end=1e8, mu_factor=10.0, trace=None, exact_hessian=False, factorizer="auto", mv_margin=None, mv_weight=1e2, mu_multipliers=None,
+                alm_rounds=40, alm_steps=4, handoff_strain=None, thick_steps=8,
+                sqp_hessian="exact"):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -240,6 +327,8 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
     conditions = SheetConditions(sheet, per_segment=per_segment)
     bends = sheet.hinge_bends
     bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
+    if mv_margin is not None:
+        bending = KeepAssignment(bending, sheet, mv_margin, mv_weight)
     monitor = Monitor(sheet, tol_strain=tol_strain, max_iterations=max_iterations, max_seconds=max_seconds)
     flat = sheet.vertices_xyz
     size = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
@@ -248,6 +337,7 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
     stats = {"iterations": 0, "factor_seconds": 0.0}
     warnings = []
     kkt_scale = {}
+    mean_edge = float(sheet.edges_restlength.mean())
 
     def dimensionless(r):
         return float(np.abs(conditions.scaled(r)).max()) if len(r) else 0.0
@@ -255,13 +345,16 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
     def feasible(r):
         return dimensionless(r) <= tol_strain
 
-    def factor(x, with_bending=True, damping=1.0):
+    def factor(x, with_bending=True, damping=1.0, multipliers=None):
+        """The KKT factor at x: the bending's Gauss-Newton Hessian, or with ``multipliers`` the Lagrangian's."""
         Jc = conditions.jacobian(x)
         Jb = bending.jacobian(x) if len(bending.hinges) else None
         if with_bending and Jb is not None:
             H = (Jb.T @ Jb).tocsr()
             scale = float(H.diagonal().mean()) or 1.0
             kkt_scale["H"] = scale
+            if multipliers is not None:
+                return _lagrangian_factor(x, Jc, Jb, scale, multipliers) + (Jc, Jb)
             M = H + (lam * damping * scale) * scipy.sparse.identity(3 * len(x), format="csr")
         else:
             # The minimum-norm step (or no bending hinges: every interior edge a crease).
@@ -269,12 +362,35 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
             M = damping * scipy.sparse.identity(3 * len(x), format="csr")
         tic = time.perf_counter()
         try:
-            kkt = KKT(M, Jc, delta / scale, ordering=ordering)
+            kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=factorizer)
         except RuntimeError:
             kkt = None
         stats["factor_seconds"] += time.perf_counter() - tic
         stats["iterations"] += 1
         return kkt, Jc, Jb
+
+    hessian = SheetCurvature(sheet, conditions, bending) if sqp_hessian == "exact" else None
+    sqp_shift = [0.0]
+
+    def _lagrangian_factor(x, Jc, Jb, scale, multipliers):
+        """(kkt,): the KKT factor with the Lagrangian's Hessian, shifted until its inertia is right."""
+        shift = sqp_shift[0]
+        tic = time.perf_counter()
+        kkt = None
+        for _ in range(24):
+            M = hessian.matrix(x, multipliers, 1.0, (lam + shift) * scale)
+            stats["iterations"] += 1
+            try:
+                kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=factorizer)
+            except RuntimeError:
+                kkt = None
+            if kkt is not None and kkt.inertia_ok():
+                break
+            kkt = None
+            shift = max(1e-4, 10.0 * shift)
+        sqp_shift[0] = shift / 10.0 if shift > 1e-4 else 0.0
+        stats["factor_seconds"] += time.perf_counter() - tic
+        return (kkt,)
 
     def _norm(r):
         return float(np.linalg.norm(conditions.scaled(r)))
@@ -320,11 +436,17 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
         return x, r, None, feasible(r)
 
     def optimise(x, r, rtol, max_steps):
-        """Feasible Gauss-Newton descent of the bending; returns (x, r, reason, gradient start, gradient end)."""
+        """Feasible descent of the bending (SQP); returns (x, r, reason, gradient start, gradient end).
+
+        With ``sqp_hessian="exact"`` each step after the first uses the Lagrangian's Hessian at the last
+        multipliers (Newton on the conditions' manifold: second-order convergence); the first, and every
+        step with ``"gauss-newton"``, the bending's Gauss-Newton Hessian.
+        """
         energy = bending.energy(x)
         g_start = g_now = np.nan
+        y = None
         for step in range(max_steps):
-            kkt, Jc, Jb = factor(x)
+            kkt, Jc, Jb = factor(x, multipliers=y if hessian is not None else None)
             if kkt is None:
                 return x, r, STALLED, g_start, g_now
             b = bending.residual(x)
@@ -337,35 +459,74 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
             reason = monitor.check(x, final=False)
             if reason is not None:
                 return x, r, reason, g_start, g_now
-            # Stationary: small against the start, or against one hinge's gradient (a nearly optimal start).
-            g_floor = rtol * np.sqrt(float(kkt_scale.get("H", 1.0)))
-            if g_now <= rtol * g_start or g_now <= g_floor or energy == 0.0:
+            # Stationary: the Lagrangian's gradient small against the bending's own gradient.
+            # (Or against one hinge's gradient scale where the bending all but vanishes: a rigid fold.)
+            g_floor = rtol * max(float(np.abs(g).max()), 1e-6 * np.sqrt(float(kkt_scale.get("H", 1.0))))
+            if trace is not None:
+                trace("sqp", {"bending": energy, "gradient": g_now, "floor": g_floor, "strain": monitor.last,
+                              "g": float(np.abs(g).max()), "predicted": float(g @ dx), "step": float(np.abs(dx).max())})
+            if g_now <= g_floor or energy == 0.0:
                 return x, r, CONVERGED, g_start, g_now
             accepted = False
-            alpha = 1.0
+            # A step longer than a quarter of the mean edge leaves the model's reach: shortened at once.
+            alpha = min(1.0, 0.25 * mean_edge / max(float(np.abs(dx).max()), 1e-300))
             for _ in range(12):
                 trial = x + alpha * dx.reshape(-1, 3)
                 r_trial = conditions.residual(trial)
                 trial, r_trial = correct(kkt, trial, r_trial)
-                if not feasible(r_trial):
+                if not feasible(r_trial) and dimensionless(r_trial) < 1e-3:
                     trial, r_trial, reason, _ = restore(trial, max_steps=8)
+                    if reason == DIVERGED:  # a trial, not the answer: shorter
+                        reason, r_trial = None, np.full_like(r_trial, np.inf)
                     if reason is not None:
                         return x, r, reason, g_start, g_now
                 if feasible(r_trial) and np.all(np.isfinite(trial)):
                     e_trial = bending.energy(trial)
-                    if e_trial < energy:
+                    # Compared on the Lagrangian E + 2 y.c (our objective is E / 2): within the strain
+                    # tolerance, the conditions' residual moves E by y.c, more than the last steps gain.
+                    change = e_trial - energy + 2.0 * float(y @ (r_trial - r))
+                    if trace is not None:
+                        trace("sqp-try", {"alpha": alpha, "change": change, "bending change": e_trial - energy})
+                    if change < 0.0:
                         x, r, energy, accepted = trial, r_trial, e_trial, True
                         break
                 alpha *= 0.5
             if not accepted:
-                # No shorter step lowers the bending: at its floor, or stuck.
-                converged = g_now <= 1e-3 * g_start or g_now <= 1e3 * g_floor
+                # No shorter step lowers the bending: at the floor the strain tolerance leaves (the
+                # tangential progress is then below the changes the feasibility corrections make), or stuck.
+                converged = g_now <= 10.0 * g_floor
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
 
+    y_thick = np.zeros(conditions.count)  # the thick sheet's multiplier estimates (method of multipliers)
+
     def penalised(x, mu):
         r = conditions.scaled(conditions.residual(x))
-        return bending.energy(x) + mu * float(r @ r), r
+        return bending.energy(x) + mu * float(r @ r) + 2.0 * float(y_thick @ r), r
+
+    curvature = SheetCurvature(sheet, conditions, bending) if exact_hessian else None
+    shift_state = [0.0]
+
+    def curved_step(x, mu, Js, g, r_scaled, scale):
+        """The Newton step of the thick sheet with its exact Hessian, shifted until it is positive definite."""
+        tension = mu * r_scaled / conditions.scale
+        if exact_hessian == "tension":
+            # Only stretched members stiffen (a tension field): the model stays positive definite.
+            tension = np.maximum(tension, 0.0)
+        rows = Js.shape[0]
+        border = -(1.0 / mu) * scipy.sparse.identity(rows)
+        shift = shift_state[0]
+        for _ in range(30):
+            M = curvature.matrix(x, tension, 1.0, (lam + shift) * scale, bending_curvature=exact_hessian != "tension")
+            K = scipy.sparse.bmat([[M, Js.T], [Js, border]], format="csc")
+            lu, ok = inertia_factor(K, rows, ordering)
+            stats["iterations"] += 1
+            if ok:
+                shift_state[0] = shift / 4.0 if shift > 1e-6 else 0.0
+                z = lu.solve(np.concatenate([-g, -r_scaled]))
+                return z[:3 * len(x)]
+            shift = max(1e-6, 8.0 * shift)
+        return None
 
     def soften(x, mu, max_steps=8, rtol=1e-3):
         """Gauss-Newton on the bending plus mu times the squared scaled conditions (a thick sheet)."""
@@ -379,15 +540,21 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
             Js = scipy.sparse.diags(1.0 / conditions.scale) @ Jc
             H = (Jb.T @ Jb).tocsr() if Jb is not None else scipy.sparse.csr_matrix((3 * len(x),) * 2)
             scale = float(H.diagonal().mean()) or 1.0
-            M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
             g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
             tic = time.perf_counter()
-            try:
-                dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering).solve(g, r_scaled)
-            except RuntimeError:
-                return x, None
+            if curvature is not None:
+                dx = curved_step(x, mu, Js, g, r_scaled, scale)
+                if dx is None:
+                    return x, None
+            else:
+                M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
+                try:
+                    dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer).solve(
+                        g, r_scaled + y_thick / mu)
+                except RuntimeError:
+                    return x, None
+                stats["iterations"] += 1
             stats["factor_seconds"] += time.perf_counter() - tic
-            stats["iterations"] += 1
             alpha, improved = 1.0, False
             for _ in range(10):
                 trial = x + alpha * dx.reshape(-1, 3)
@@ -425,17 +592,36 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
                 conditions.hold.set_targets(_targets(sheet, fraction))
                 monitor.new_stage()
                 stages += 1
-                x, reason = soften(x, mu_start)
+                x, reason = soften(x, mu_start, max_steps=thick_steps)
                 if reason is not None:
                     break
             mu = mu_start
             # Stiffen until the lengths nearly hold (or mu_end): in flat regions the
             # exact conditions are rank deficient and Gauss-Newton on them alone
             # cannot remove a strain that only bending out of the plane relieves.
-            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain):
+            handoff = 0.1 * tol_strain if handoff_strain is None else handoff_strain
+            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > handoff):
+                if mu_multipliers is not None and mu >= mu_multipliers:
+                    break
                 mu *= mu_factor
                 monitor.new_stage()
-                x, reason = soften(x, mu)
+                x, reason = soften(x, mu, max_steps=thick_steps)
+            if mu_multipliers is not None:
+                # The method of multipliers at a fixed, moderate stiffness: the multipliers, not a
+                # stiffness of 1e16, carry the conditions to zero, and the solves stay accurate.
+                previous = monitor.max_strain(x)
+                for _ in range(alm_rounds):
+                    if reason is not None or previous <= 0.1 * tol_strain:
+                        break
+                    y_thick += mu * conditions.scaled(conditions.residual(x))
+                    monitor.new_stage()
+                    x, reason = soften(x, mu, max_steps=alm_steps, rtol=0.0)
+                    strain = monitor.max_strain(x)
+                    if trace is not None:
+                        trace("multipliers", {"mu": mu, "strain": strain, "bending": bending.energy(x)})
+                    if strain > 0.25 * previous and mu < mu_end:
+                        mu *= mu_factor
+                    previous = strain
         conditions.hold.set_targets(_targets(sheet, 1.0))
         if reason is None:
             monitor.new_stage()
@@ -473,3 +659,54 @@ def solve_sheet(sheet, *, per_segment=False,  # noqa: C901
     return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason or STALLED, message=message,
                       iterations=stats["iterations"], history=history, gradient_start=g_start, gradient_end=g_end,
                       stages=stages, reached=reached, factor_seconds=stats["factor_seconds"], warnings=warnings)
+
+
+#: The thick sheet's ladders tried in turn until one converges (measured on the test drawings,
+#: docs/sheet_method.md): the stiffness raised after at most 4 Gauss-Newton steps, then after 8.
+ATTEMPTS = ({"thick_steps": 4}, {"thick_steps": 8})
+
+
+def solve_sheet(sheet, *, attempts=ATTEMPTS, max_seconds=60.0, **options):
+    """Fold a sheet (:func:`solve_sheet_once`), trying the thick sheet's ``attempts`` in turn.
+
+    The sheet has several local minima of the bending, and which one the thick sheet's path finds
+    (or whether it stalls on the way) depends on the path. The first attempt that converges is the
+    answer; its message says which one it was. ``attempts=()`` runs the options as given, once.
+    Every attempt shares ``max_seconds``.
+
+    Returns
+    -------
+    SheetSolve
+        ``iterations`` and ``history`` cover all attempts (the history's times run on).
+    """
+    t0 = time.perf_counter()
+    plans = [dict(a) for a in attempts] or [{}]
+    results = []
+    for k, plan in enumerate(plans):
+        left = max_seconds - (time.perf_counter() - t0)
+        if results and left <= 0:
+            break
+        result = solve_sheet_once(sheet, max_seconds=left, **{**options, **plan})
+        results.append(result)
+        if result.converged or result.stop_reason == "cancelled":
+            break
+    if results[-1].converged:
+        index = len(results) - 1
+    else:  # the closest to an answer: angles reached, then the least strain
+        index = min(range(len(results)), key=lambda k: (not results[k].reached, results[k].history[-1, 1]
+                                                        if len(results[k].history) else np.inf))
+    chosen = results[index]
+    offset, pieces = 0.0, []
+    for result in results:
+        if len(result.history):
+            pieces.append(result.history + [offset, 0.0])
+            offset += result.history[-1, 0]
+    history = np.concatenate(pieces) if pieces else np.zeros((0, 2))
+    if len(plans) > 1:
+        chosen.message += f" (attempt {index + 1} of {len(plans)}: {plans[index]})"
+        if not chosen.converged:
+            chosen.message += f"; {len(results)} attempts stopped"
+    chosen.iterations = sum(r.iterations for r in results)
+    chosen.factor_seconds = sum(r.factor_seconds for r in results)
+    chosen.history = history
+    return chosen
