@@ -1,7 +1,7 @@
 """The sheet solver: least bending under isometry and held crease angles.
 
-Equality-constrained Gauss-Newton SQP. The unknowns are the vertex
-positions ``x``; the conditions ``c(x) = 0`` are
+Equality-constrained SQP. The unknowns are the vertex positions ``x``; the
+conditions ``c(x) = 0`` are
 
 - every edge keeps its flat length, ``(|e|^2 - d^2) / (2 d)``
   (:class:`curvedit_rhino.terms.SpringLengths`);
@@ -18,27 +18,39 @@ KKT system::
     [ M    Jc^T ] [dx]   [-g]
     [ Jc  -delta] [ y] = [-c]
 
-with ``M = Jb^T Jb + lambda I`` (the Gauss-Newton Hessian of the bending,
-Levenberg-Marquardt damped), ``g = Jb^T b``, by SuperLU (``scipy.sparse.linalg.splu``)
-with a symmetric ordering. ``delta`` is a tiny regularisation: at a flat
-vertex star the length conditions are linearly dependent (a planar
-triangulation has more edges than in-plane freedoms), so ``Jc`` loses rank
-wherever the sheet is flat, and the quasi-definite matrix stays factorable
-there without pivoting.
+with ``g = Jb^T b``. ``delta`` is a tiny regularisation: at a flat vertex
+star the length conditions are linearly dependent (a planar triangulation
+has more edges than in-plane freedoms), so ``Jc`` loses rank wherever the
+sheet is flat, and the quasi-definite matrix stays factorable there without
+pivoting. It is factored by QDLDL (the ``fast`` extra) or SuperLU in
+symmetric mode, and every solve is refined twice with the same factor.
 
-Feasibility first: each continuation step (the requested angles reached from
-the flat sheet in steps of at most ``step_degrees``) begins by restoring the
-conditions with ``g = 0`` in the same system, the smallest correction in the
-metric ``M``, or with ``metric="identity"`` the minimum-norm Gauss-Newton
-step of :mod:`curvedit_rhino.solvers.newton`. Then each optimising step is
-taken whole, corrected back onto the conditions with the same factor
-(second-order correction) and accepted when the bending went down; it is
-halved only when it did not (a feasible descent method: every accepted
-iterate keeps the lengths to ``tol_strain``, so a stop on a cap still hands
-back an isometric form). The solve converges when the conditions hold and
-the Lagrangian gradient ``g + Jc^T y`` (the bending's gradient projected on
-the conditions' tangent space) has fallen below ``rtol_gradient`` of its
-start.
+Three phases (docs/sheet_method.md says why, with the numbers):
+
+1. A thick sheet: Gauss-Newton on the bending plus ``mu`` times the squared
+   conditions, the angles reached from the perturbed flat sheet in steps of
+   at most ``step_degrees`` at ``mu_start``, then ``mu`` raised tenfold after
+   at most ``thick_steps`` steps until the lengths nearly hold.
+2. Restoration: Gauss-Newton on ``c`` alone (``g = 0``, the smallest
+   correction in the bending metric or, ``metric="identity"``, the
+   minimum-norm step), until the conditions hold to ``tol_strain``.
+3. Least bending on the conditions: SQP steps whose ``M`` is, from the second
+   step on, the Hessian of the Lagrangian ``E / 2 + y . c`` at the last
+   multipliers (:class:`curvedit_rhino.sheet.curvature.SheetCurvature`:
+   the bending's and the conditions' curvature, shifted until the factor's
+   inertia says it is positive definite on the conditions' tangent space);
+   ``sqp_hessian="gauss-newton"`` keeps ``Jb^T Jb``. Each step is corrected
+   back onto the conditions with the same factor and accepted when the
+   Lagrangian went down (the bending alone cannot tell: within the strain
+   tolerance the residual moves it by ``y . c``); it is halved only when it
+   did not. Every accepted iterate keeps the lengths to ``tol_strain``, so a
+   stop on a cap still hands back an isometric form. Converged: the
+   Lagrangian's gradient ``g + Jc^T y`` below ``rtol_gradient`` of the
+   bending's own gradient (the stationarity the message reports).
+
+The bending has several local minima, and which one the thick sheet's path
+reaches, or whether it stalls on the way, depends on the path:
+:func:`solve_sheet` tries the ladders of :data:`ATTEMPTS` in turn.
 
 The flat symmetric start of some drawings is a saddle point of the bending
 (a circular crease on an annulus: the sheet buckles into a saddle), so the
@@ -55,7 +67,7 @@ import numpy as np
 from ..solvers.monitor import Monitor
 from ..solvers.stops import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
 from ..terms import HingeBending, SheetCreaseHold, SpringLengths
-from .augmented import SheetCurvature, inertia_factor
+from .curvature import SheetCurvature
 from .model import VALLEY_SIGN
 
 
@@ -73,6 +85,8 @@ class SheetSolve:
         Linear systems factored and solved (restoring and optimising steps).
     history : (k, 2) float
         Seconds against max strain of every edge, one row per iteration.
+    stationarity : float
+        The Lagrangian's gradient against the bending's own (largest components) at the last step.
     gradient_start, gradient_end : float
         Largest component of the projected bending gradient at the start and at the end of the last step.
     stages : int
@@ -88,6 +102,7 @@ class SheetSolve:
     message: str
     iterations: int
     history: np.ndarray
+    stationarity: float = np.nan
     gradient_start: float = np.nan
     gradient_end: float = np.nan
     stages: int = 0
@@ -237,43 +252,6 @@ class KKT:
         return z[:self.nx], z[self.nx:]
 
 
-class KeepAssignment:
-    """The bending plus a one-sided penalty on crease edges folding against their assignment (experiment)."""
-
-    def __init__(self, bending, sheet, margin, weight):
-        self.inner = bending
-        self.hinges_all = sheet.hinges
-        idx = np.concatenate([sheet.crease_hinges(k) for k in range(len(sheet.crease_edges))])
-        self.crease = sheet.hinges[idx]
-        self.sign = np.concatenate([np.sign(t) for t in sheet.crease_targets]) * VALLEY_SIGN
-        self.want = np.concatenate([np.abs(np.radians(t)) for t in sheet.crease_targets]) * margin
-        self.root = np.sqrt(weight * float(np.mean(bending.root ** 2))) if len(bending.root) else 1.0
-        self.hinges = bending.hinges
-
-    def _angles(self, x):
-        from ..geometry import dihedral
-
-        a, d, b, c = (x[self.crease[:, k]] for k in range(4))
-        return self.sign * dihedral(a, d, b, c, gradient=False)[0]
-
-    def residual(self, x):
-        short = np.maximum(self.want - self._angles(x), 0.0)
-        return np.concatenate([self.inner.residual(x), self.root * short])
-
-    def energy(self, x):
-        r = self.residual(x)
-        return float(r @ r)
-
-    def jacobian(self, x):
-        import scipy.sparse
-
-        from ..terms.bending import hinge_jacobian
-
-        active = (self.want - self._angles(x)) > 0
-        scale = np.where(active, -self.root * self.sign, 0.0)
-        return scipy.sparse.vstack([self.inner.jacobian(x), hinge_jacobian(x, self.crease, scale)], format="csr")
-
-
 def _targets(sheet, fraction):
     return [np.radians(t) * fraction for t in sheet.crease_targets]
 
@@ -284,8 +262,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 tol_strain=1e-9, max_seconds=60.0, max_iterations=2000,
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
-                mu_min_end=1e8, mu_factor=10.0, trace=None, exact_hessian=False, factorizer="auto", mv_margin=None, mv_weight=1e2, mu_multipliers=None,
-                alm_rounds=40, alm_steps=4, handoff_strain=None, thick_steps=8,
+                mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", handoff_strain=None, thick_steps=8,
                 sqp_hessian="exact"):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
@@ -327,8 +304,6 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     conditions = SheetConditions(sheet, per_segment=per_segment)
     bends = sheet.hinge_bends
     bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
-    if mv_margin is not None:
-        bending = KeepAssignment(bending, sheet, mv_margin, mv_weight)
     monitor = Monitor(sheet, tol_strain=tol_strain, max_iterations=max_iterations, max_seconds=max_seconds)
     flat = sheet.vertices_xyz
     size = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
@@ -435,6 +410,32 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                     return x, r, None, False
         return x, r, None, feasible(r)
 
+    def descend(kkt, x, r, energy, dx, y):
+        """The SQP line search: (accepted, x, r, energy, stop reason or None)."""
+        # A step longer than a quarter of the mean edge leaves the model's reach: shortened at once.
+        alpha = min(1.0, 0.25 * mean_edge / max(float(np.abs(dx).max()), 1e-300))
+        for _ in range(12):
+            trial = x + alpha * dx.reshape(-1, 3)
+            r_trial = conditions.residual(trial)
+            trial, r_trial = correct(kkt, trial, r_trial)
+            if not feasible(r_trial) and dimensionless(r_trial) < 1e-3:
+                trial, r_trial, reason, _ = restore(trial, max_steps=8)
+                if reason == DIVERGED:  # a trial, not the answer: shorter
+                    reason, r_trial = None, np.full_like(r_trial, np.inf)
+                if reason is not None:
+                    return False, x, r, energy, reason
+            if feasible(r_trial) and np.all(np.isfinite(trial)):
+                e_trial = bending.energy(trial)
+                # Compared on the Lagrangian E + 2 y.c (our objective is E / 2): within the strain
+                # tolerance, the conditions' residual moves E by y.c, more than the last steps gain.
+                change = e_trial - energy + 2.0 * float(y @ (r_trial - r))
+                if trace is not None:
+                    trace("sqp-try", {"alpha": alpha, "change": change, "bending change": e_trial - energy})
+                if change < 0.0:
+                    return True, trial, r_trial, e_trial, None
+            alpha *= 0.5
+        return False, x, r, energy, None
+
     def optimise(x, r, rtol, max_steps):
         """Feasible descent of the bending (SQP); returns (x, r, reason, gradient start, gradient end).
 
@@ -462,35 +463,15 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             # Stationary: the Lagrangian's gradient small against the bending's own gradient.
             # (Or against one hinge's gradient scale where the bending all but vanishes: a rigid fold.)
             g_floor = rtol * max(float(np.abs(g).max()), 1e-6 * np.sqrt(float(kkt_scale.get("H", 1.0))))
+            kkt_scale["stationarity"] = g_now * rtol / g_floor
             if trace is not None:
                 trace("sqp", {"bending": energy, "gradient": g_now, "floor": g_floor, "strain": monitor.last,
                               "g": float(np.abs(g).max()), "predicted": float(g @ dx), "step": float(np.abs(dx).max())})
             if g_now <= g_floor or energy == 0.0:
                 return x, r, CONVERGED, g_start, g_now
-            accepted = False
-            # A step longer than a quarter of the mean edge leaves the model's reach: shortened at once.
-            alpha = min(1.0, 0.25 * mean_edge / max(float(np.abs(dx).max()), 1e-300))
-            for _ in range(12):
-                trial = x + alpha * dx.reshape(-1, 3)
-                r_trial = conditions.residual(trial)
-                trial, r_trial = correct(kkt, trial, r_trial)
-                if not feasible(r_trial) and dimensionless(r_trial) < 1e-3:
-                    trial, r_trial, reason, _ = restore(trial, max_steps=8)
-                    if reason == DIVERGED:  # a trial, not the answer: shorter
-                        reason, r_trial = None, np.full_like(r_trial, np.inf)
-                    if reason is not None:
-                        return x, r, reason, g_start, g_now
-                if feasible(r_trial) and np.all(np.isfinite(trial)):
-                    e_trial = bending.energy(trial)
-                    # Compared on the Lagrangian E + 2 y.c (our objective is E / 2): within the strain
-                    # tolerance, the conditions' residual moves E by y.c, more than the last steps gain.
-                    change = e_trial - energy + 2.0 * float(y @ (r_trial - r))
-                    if trace is not None:
-                        trace("sqp-try", {"alpha": alpha, "change": change, "bending change": e_trial - energy})
-                    if change < 0.0:
-                        x, r, energy, accepted = trial, r_trial, e_trial, True
-                        break
-                alpha *= 0.5
+            accepted, x, r, energy, reason = descend(kkt, x, r, energy, dx, y)
+            if reason is not None:
+                return x, r, reason, g_start, g_now
             if not accepted:
                 # No shorter step lowers the bending: at the floor the strain tolerance leaves (the
                 # tangential progress is then below the changes the feasibility corrections make), or stuck.
@@ -498,35 +479,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
 
-    y_thick = np.zeros(conditions.count)  # the thick sheet's multiplier estimates (method of multipliers)
-
     def penalised(x, mu):
         r = conditions.scaled(conditions.residual(x))
-        return bending.energy(x) + mu * float(r @ r) + 2.0 * float(y_thick @ r), r
-
-    curvature = SheetCurvature(sheet, conditions, bending) if exact_hessian else None
-    shift_state = [0.0]
-
-    def curved_step(x, mu, Js, g, r_scaled, scale):
-        """The Newton step of the thick sheet with its exact Hessian, shifted until it is positive definite."""
-        tension = mu * r_scaled / conditions.scale
-        if exact_hessian == "tension":
-            # Only stretched members stiffen (a tension field): the model stays positive definite.
-            tension = np.maximum(tension, 0.0)
-        rows = Js.shape[0]
-        border = -(1.0 / mu) * scipy.sparse.identity(rows)
-        shift = shift_state[0]
-        for _ in range(30):
-            M = curvature.matrix(x, tension, 1.0, (lam + shift) * scale, bending_curvature=exact_hessian != "tension")
-            K = scipy.sparse.bmat([[M, Js.T], [Js, border]], format="csc")
-            lu, ok = inertia_factor(K, rows, ordering)
-            stats["iterations"] += 1
-            if ok:
-                shift_state[0] = shift / 4.0 if shift > 1e-6 else 0.0
-                z = lu.solve(np.concatenate([-g, -r_scaled]))
-                return z[:3 * len(x)]
-            shift = max(1e-6, 8.0 * shift)
-        return None
+        return bending.energy(x) + mu * float(r @ r), r
 
     def soften(x, mu, max_steps=8, rtol=1e-3):
         """Gauss-Newton on the bending plus mu times the squared scaled conditions (a thick sheet)."""
@@ -542,18 +497,12 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             scale = float(H.diagonal().mean()) or 1.0
             g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
             tic = time.perf_counter()
-            if curvature is not None:
-                dx = curved_step(x, mu, Js, g, r_scaled, scale)
-                if dx is None:
-                    return x, None
-            else:
-                M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
-                try:
-                    dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer).solve(
-                        g, r_scaled + y_thick / mu)
-                except RuntimeError:
-                    return x, None
-                stats["iterations"] += 1
+            M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
+            try:
+                dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer).solve(g, r_scaled)
+            except RuntimeError:
+                return x, None
+            stats["iterations"] += 1
             stats["factor_seconds"] += time.perf_counter() - tic
             alpha, improved = 1.0, False
             for _ in range(10):
@@ -601,27 +550,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             # cannot remove a strain that only bending out of the plane relieves.
             handoff = 0.1 * tol_strain if handoff_strain is None else handoff_strain
             while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > handoff):
-                if mu_multipliers is not None and mu >= mu_multipliers:
-                    break
                 mu *= mu_factor
                 monitor.new_stage()
                 x, reason = soften(x, mu, max_steps=thick_steps)
-            if mu_multipliers is not None:
-                # The method of multipliers at a fixed, moderate stiffness: the multipliers, not a
-                # stiffness of 1e16, carry the conditions to zero, and the solves stay accurate.
-                previous = monitor.max_strain(x)
-                for _ in range(alm_rounds):
-                    if reason is not None or previous <= 0.1 * tol_strain:
-                        break
-                    y_thick += mu * conditions.scaled(conditions.residual(x))
-                    monitor.new_stage()
-                    x, reason = soften(x, mu, max_steps=alm_steps, rtol=0.0)
-                    strain = monitor.max_strain(x)
-                    if trace is not None:
-                        trace("multipliers", {"mu": mu, "strain": strain, "bending": bending.energy(x)})
-                    if strain > 0.25 * previous and mu < mu_end:
-                        mu *= mu_factor
-                    previous = strain
         conditions.hold.set_targets(_targets(sheet, 1.0))
         if reason is None:
             monitor.new_stage()
@@ -642,10 +573,12 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         reason = STALLED if final_reason is None else final_reason
     r = conditions.residual(x)
     reached = done if reason == CONVERGED or feasible(r) else 0.0
+    stationarity = kkt_scale.get("stationarity", np.nan)
     if reason == CONVERGED:
         message = (f"converged: max strain {monitor.last:.3g} (tolerance {tol_strain:g}), "
                    f"bending {bending.energy(x):.4g}, "
-                   f"projected gradient {g_end:.3g} of {g_start:.3g} at the start, {stages} continuation steps, "
+                   f"stationarity {stationarity:.2g} (the Lagrangian's gradient against the bending's), "
+                   f"{stages} continuation steps, "
                    f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
     elif reason in (MAX_SECONDS, MAX_ITERATIONS):
         message = (f"not converged: stopped on {reason} with max strain {monitor.last:.3g}, projected gradient "
@@ -653,12 +586,13 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     elif reason == DIVERGED:
         message = f"diverged: the strain grew to {monitor.last:.3g}"
     else:
-        message = (f"stalled: no step lowers the bending further (projected gradient {g_end:.3g} of {g_start:.3g}), "
+        message = (f"stalled: no step lowers the bending further (stationarity {stationarity:.2g}), "
                    f"max strain {monitor.last:.3g}, at {100 * done:.3g}% of the angles")
     history = np.array(monitor.history, dtype=float).reshape(-1, 2)
     return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason or STALLED, message=message,
                       iterations=stats["iterations"], history=history, gradient_start=g_start, gradient_end=g_end,
-                      stages=stages, reached=reached, factor_seconds=stats["factor_seconds"], warnings=warnings)
+                      stationarity=stationarity, stages=stages, reached=reached,
+                      factor_seconds=stats["factor_seconds"], warnings=warnings)
 
 
 #: The thick sheet's ladders tried in turn until one converges (measured on the test drawings,
