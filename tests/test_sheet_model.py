@@ -189,3 +189,54 @@ def test_two_pieces_share_their_seam_vertices():
     seam_y = np.sort(flat[on_seam, 1])
     assert len(seam_y) > 3 and np.all(np.diff(seam_y) > 1e-6)
     assert result.converged, result.message
+
+
+def _small_sheet(drawing, triangles=60):
+    from curvedit_rhino.sheet import build_flat_mesh, build_sheet, fit_drawing_plane
+    from curvedit_rhino.sheet.triangulate import _as_polylines
+
+    outlines, holes = _as_polylines(drawing["outlines"], "outline"), _as_polylines(drawing["holes"], "hole")
+    creases = _as_polylines(drawing["creases"], "crease")
+    plane, tolerance = fit_drawing_plane(outlines, holes, creases, None)
+    mesh = build_flat_mesh(outlines, holes, creases, plane, tolerance, triangles=triangles)
+    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, np.asarray(drawing["angles"]),
+                       crease_closed=mesh.crease_closed, joins=mesh.joins)
+
+
+@pytest.mark.parametrize("per_segment", [False, True])
+def test_lagrangian_hessian_matches_finite_differences(per_segment):
+    """SheetCurvature is the Hessian of E/2 + y.c: against central differences of the exact gradient."""
+    from curvedit_rhino.sheet.curvature import SheetCurvature
+    from curvedit_rhino.sheet.solve import SheetConditions, _targets
+    from curvedit_rhino.terms import HingeBending
+
+    sheet = _small_sheet(sd.annulus(2))
+    conditions = SheetConditions(sheet, per_segment=per_segment)
+    conditions.hold.set_targets(_targets(sheet, 1.0))
+    bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
+    rng = np.random.default_rng(3)
+    x = sheet.vertices_xyz + 0.05 * rng.standard_normal(sheet.vertices_xyz.shape)
+    y = rng.standard_normal(conditions.count)
+
+    def gradient(z):
+        z = z.reshape(-1, 3)
+        return bending.jacobian(z).T @ bending.residual(z) + conditions.jacobian(z).T @ y
+
+    H = SheetCurvature(sheet, conditions, bending).matrix(x, y).toarray()
+    step = 1e-6
+    columns = []
+    for k in range(x.size):
+        e = np.zeros(x.size)
+        e[k] = step
+        columns.append((gradient(x.reshape(-1) + e) - gradient(x.reshape(-1) - e)) / (2 * step))
+    H_fd = np.column_stack(columns)
+    assert np.abs(H - H.T).max() <= 1e-9 * np.abs(H).max()
+    assert np.abs(H - H_fd).max() <= 1e-6 * np.abs(H).max()
+
+
+def test_the_answer_is_stationary():
+    """Converged means the Lagrangian's gradient is below 1e-4 of the bending's (the exact-Hessian SQP)."""
+    result = fold(sd.strip(), 300, max_seconds=30)
+    assert result.converged, result.message
+    assert f"stationarity {result.stationarity:.2g}" in result.message
+    assert 0 <= result.stationarity <= 1e-4

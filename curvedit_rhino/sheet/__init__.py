@@ -64,6 +64,9 @@ class SheetResult:
     stop_reason : str
     message : str
     warnings : list of str
+    stationarity : float
+        The Lagrangian's gradient against the bending's (largest components): how near the form is
+        to a least-bending one on the conditions (converged: at most the solver's ``rtol_gradient``).
     iterations : int
     seconds : float
     history : (k, 2) float
@@ -98,6 +101,7 @@ class SheetResult:
     sheet: Sheet = field(repr=False)
     plane: Plane = field(repr=False)
     local: np.ndarray = field(repr=False, default=None)
+    stationarity: float = float("nan")
 
     def __repr__(self):
         angles = ", ".join(f"{m:.4g}" for m in self.angle_mean)
@@ -247,6 +251,7 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
         stop_reason=solve.stop_reason,
         message=solve.message,
         warnings=list(solve.warnings),
+        stationarity=float(solve.stationarity),
         iterations=solve.iterations,
         seconds=solve.seconds,
         history=solve.history,
