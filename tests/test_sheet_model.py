@@ -240,3 +240,13 @@ def test_the_answer_is_stationary():
     assert result.converged, result.message
     assert f"stationarity {result.stationarity:.2g}" in result.message
     assert 0 <= result.stationarity <= 1e-4
+
+
+def test_superlu_and_qdldl_give_the_same_fold():
+    """Both factorisations of the KKT systems: the same converged form (QDLDL where installed)."""
+    pytest.importorskip("qdldl")
+    drawing = sd.strip()
+    forms = [fold(drawing, 300, max_seconds=30, factorizer=f) for f in ("superlu", "qdldl")]
+    assert all(f.converged for f in forms), [f.message for f in forms]
+    assert abs(forms[0].bending_energy - forms[1].bending_energy) <= 1e-6 * forms[0].bending_energy
+    assert np.abs(forms[0].folded - forms[1].folded).max() <= 1e-4

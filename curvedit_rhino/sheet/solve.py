@@ -22,7 +22,7 @@ with ``g = Jb^T b``. ``delta`` is a tiny regularisation: at a flat vertex
 star the length conditions are linearly dependent (a planar triangulation
 has more edges than in-plane freedoms), so ``Jc`` loses rank wherever the
 sheet is flat, and the quasi-definite matrix stays factorable there without
-pivoting. It is factored by QDLDL (the ``fast`` extra) or SuperLU in
+pivoting. It is factored by QDLDL (in the ``sheet`` extra) or SuperLU in
 symmetric mode, and every solve is refined twice with the same factor.
 
 Three phases (docs/sheet_method.md says why, with the numbers):
@@ -188,7 +188,7 @@ class SheetConditions:
 
 
 def _qdldl():
-    """The qdldl module (the ``fast`` extra), or None."""
+    """The qdldl module (in the ``sheet`` extra), or None."""
     try:
         import qdldl
     except ImportError:
@@ -200,10 +200,9 @@ class KKT:
     """A factored KKT matrix [[M, J^T], [J, -delta I]].
 
     The matrix is quasi-definite (M positive definite, delta > 0), so it has an
-    LDL^T factorisation in any symmetric order without pivoting: by QDLDL (the
-    ``fast`` extra, ``pip install "curvedit-rhino[fast]"``) where installed,
-    else by SuperLU in symmetric mode (about 2.5 times slower, measured in
-    docs/sheet_method.md).
+    LDL^T factorisation in any symmetric order without pivoting: by QDLDL
+    (``pip install "curvedit-rhino[sheet]"`` brings it) where installed, else by
+    SuperLU in symmetric mode (2 to 2.5 times slower, docs/sheet_method.md).
     """
 
     def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A", factorizer="auto"):
@@ -213,7 +212,7 @@ class KKT:
         K = scipy.sparse.bmat([[M, J.T], [J, -delta * scipy.sparse.identity(J.shape[0])]], format="csc")
         qdldl = _qdldl() if factorizer in ("auto", "qdldl") else None
         if factorizer == "qdldl" and qdldl is None:
-            raise ImportError("factorizer='qdldl' needs the qdldl package: pip install \"curvedit-rhino[fast]\"")
+            raise ImportError("factorizer='qdldl' needs the qdldl package: pip install \"curvedit-rhino[sheet]\"")
         self.rows = J.shape[0]
         self.K = K
         if qdldl is not None:
@@ -445,9 +444,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         """
         energy = bending.energy(x)
         g_start = g_now = np.nan
-        y = None
+        y = y_hessian = None
         for step in range(max_steps):
-            kkt, Jc, Jb = factor(x, multipliers=y if hessian is not None else None)
+            kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None)
             if kkt is None:
                 return x, r, STALLED, g_start, g_now
             b = bending.residual(x)
@@ -455,6 +454,13 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             dx, y = kkt.solve(g, r)
             lagrangian = g + Jc.T @ y
             g_now = float(np.abs(lagrangian).max())
+            # Multipliers that leave a Lagrangian gradient above the bending's own are not an estimate
+            # (where the sheet is flat the conditions' rows are dependent and the residual there is
+            # amplified by 1 / delta): the next step is Gauss-Newton, and the merit the bending alone.
+            reliable = g_now <= float(np.abs(g).max())
+            y_hessian = y if reliable else None
+            if not reliable:
+                y = np.zeros_like(y)
             if step == 0:
                 g_start = g_now
             reason = monitor.check(x, final=False)
