@@ -215,23 +215,32 @@ def section_scaling(lines, quick):
     lines += ["## (e) Run time against triangle count (annulus, 1 crease, 40 degrees)", "",
               (f"Machine: {os.cpu_count()} cores shared with other jobs (times are noisy). `blas_threads=1` is "
                "`threadpoolctl.threadpool_limits(1)`; `default` leaves the BLAS threads alone."), "",
-              ("| target | triangles | BLAS threads | converged | iterations | seconds | seconds per iteration | "
-               "max strain |"),
-              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+              ("The KKT systems are factored by QDLDL (the `sheet` extra) unless the factorisation column says "
+               "SuperLU (the fallback without it); the two are run side by side at the same size."), "",
+              ("| target | triangles | factorisation | BLAS threads | converged | iterations | seconds | "
+               "seconds per iteration | max strain |"),
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     timing = {}
     for count in sizes:
-        for threads in (1, None):
-            if threads is None and count > 2000:
-                continue
+        runs = [("qdldl", 1)] + ([("superlu", 1)] if count in (2000, 5000) else []) + \
+            ([("qdldl", None)] if count <= 2000 else [])
+        for factorizer, threads in runs:
             with threadpool_limits(None):
-                r = fold(sd.annulus(1), count, max_seconds=900, blas_threads=threads, rulings=False)
-            timing[(count, threads)] = r
-            lines.append(f"| {count} | {len(r.faces_vertices)} | {threads or 'default'} | {r.converged} | "
-                         f"{r.iterations} | {r.seconds:.2f} | {r.seconds / max(r.iterations, 1):.3f} | "
+                r = fold(sd.annulus(1), count, max_seconds=900, blas_threads=threads, rulings=False,
+                         factorizer=factorizer)
+            timing[(count, factorizer, threads)] = r
+            lines.append(f"| {count} | {len(r.faces_vertices)} | {factorizer} | {threads or 'default'} | "
+                         f"{r.converged} | {r.iterations} | {r.seconds:.2f} | {r.seconds / max(r.iterations, 1):.3f} | "
                          f"{r.max_strain:.2g} |")
-            print("size", count, threads, r, flush=True)
-    one = [(len(r.faces_vertices), r.seconds) for (c, t), r in timing.items() if t == 1]
-    per = [(len(r.faces_vertices), r.seconds / max(r.iterations, 1)) for (c, t), r in timing.items() if t == 1]
+            print("size", count, factorizer, threads, r, flush=True)
+    one = [(len(r.faces_vertices), r.seconds) for (c, f, t), r in timing.items() if t == 1 and f == "qdldl"]
+    per = [(len(r.faces_vertices), r.seconds / max(r.iterations, 1)) for (c, f, t), r in timing.items()
+           if t == 1 and f == "qdldl"]
+    for count in (2000, 5000):
+        if (count, "superlu", 1) in timing:
+            a, b = timing[(count, "superlu", 1)], timing[(count, "qdldl", 1)]
+            lines.append(f"\nAt {len(b.faces_vertices)} triangles SuperLU takes {a.seconds / b.seconds:.2f} times "
+                         f"QDLDL's time ({a.seconds:.2f} s against {b.seconds:.2f} s, same run).")
     lines += ["", (f"With one thread, time grows as triangles^{order([s for _, s in one], [n for n, _ in one]):.2f} "
                    f"and time per iteration as triangles^{order([s for _, s in per], [n for n, _ in per]):.2f} "
                    "(least squares)."), ""]
@@ -246,18 +255,20 @@ def section_annuli(lines, quick):
     specs = [(2, 2.0, 20.0), (2, 3.0, 40.0), (3, 2.0, 20.0), (3, 3.5, 30.0)]
     if quick:
         specs = specs[:1]
-    stalled = 0
+    stalled = unfolding = 0
     for creases, outer, angle in specs:
         drawing = sd.annulus(creases, outer=outer, angle=angle)
         r = fold(drawing, 1200, max_seconds=120, rulings=False)
         stalled += not r.converged
+        # A crease that comes within a degree of flat, or folds the other way, somewhere along it.
+        unfolding += any(min(abs(a), abs(b)) < 1.0 or a * b < 0 for a, b in zip(r.angle_min, r.angle_max))
         reached = "; ".join(f"{a:.1f} / {b:.1f}" for a, b in zip(r.angle_min, r.angle_max))
         lines.append(f"| {creases} | {outer:g} | {angle:g} | {len(r.faces_vertices)} | {r.converged} | "
                      f"{r.max_strain:.2g} | {reached} |")
         print("annulus", creases, outer, angle, r, flush=True)
-    lines += ["", (f"{stalled} of {len(specs)} stalled. Converged or not, a mountain crease nearly unfolds "
-                   "somewhere (its largest angle near 0 or of the other sign): the saddle the sheet buckles into."),
-              ""]
+    lines += ["", (f"{stalled} of {len(specs)} stalled. In {unfolding} of {len(specs)}, converged or not, a crease "
+                   "comes within a degree of flat or folds the other way somewhere along it: the saddle the sheet "
+                   "buckles into takes the fold out of one sector."), ""]
 
 
 def pictures(lines, results):
