@@ -261,8 +261,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 tol_strain=1e-9, max_seconds=60.0, max_iterations=2000,
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
-                mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", handoff_strain=None, thick_steps=8,
-                sqp_hessian="exact"):
+                mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact"):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -288,10 +287,16 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     lam, delta : float
         Relative Levenberg-Marquardt damping of M and the KKT regularisation.
     trace : callable, optional
-        ``trace(phase, values)`` after every thick-sheet step (a diagnostic: stiffness, penalised energy,
-        strain, step length accepted).
+        ``trace(phase, values)`` after every thick-sheet step and every SQP step and trial (a
+        diagnostic: stiffness, energies, strain, gradients, step lengths accepted).
     start : (n, 3) float, optional
         A start instead of the perturbed flat sheet (then no continuation).
+    factorizer : {"auto", "qdldl", "superlu"}
+        The KKT factorisation: QDLDL where installed (``auto``), else SuperLU.
+    thick_steps : int
+        Gauss-Newton steps of the thick sheet per stiffness, at most.
+    sqp_hessian : {"exact", "gauss-newton"}
+        The optimising steps' matrix: the Lagrangian's Hessian, or the bending's Gauss-Newton one.
 
     Returns
     -------
@@ -479,7 +484,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             if reason is not None:
                 return x, r, reason, g_start, g_now
             if not accepted:
-                # No shorter step lowers the bending: at the floor the strain tolerance leaves (the
+                # No shorter step lowers the Lagrangian: at the floor the strain tolerance leaves (the
                 # tangential progress is then below the changes the feasibility corrections make), or stuck.
                 converged = g_now <= 10.0 * g_floor
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
@@ -501,15 +506,15 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             Js = scipy.sparse.diags(1.0 / conditions.scale) @ Jc
             H = (Jb.T @ Jb).tocsr() if Jb is not None else scipy.sparse.csr_matrix((3 * len(x),) * 2)
             scale = float(H.diagonal().mean()) or 1.0
+            M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
             g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
             tic = time.perf_counter()
-            M = H + (lam * scale) * scipy.sparse.identity(3 * len(x), format="csr")
             try:
                 dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer).solve(g, r_scaled)
             except RuntimeError:
                 return x, None
-            stats["iterations"] += 1
             stats["factor_seconds"] += time.perf_counter() - tic
+            stats["iterations"] += 1
             alpha, improved = 1.0, False
             for _ in range(10):
                 trial = x + alpha * dx.reshape(-1, 3)
@@ -554,8 +559,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             # Stiffen until the lengths nearly hold (or mu_end): in flat regions the
             # exact conditions are rank deficient and Gauss-Newton on them alone
             # cannot remove a strain that only bending out of the plane relieves.
-            handoff = 0.1 * tol_strain if handoff_strain is None else handoff_strain
-            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > handoff):
+            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain):
                 mu *= mu_factor
                 monitor.new_stage()
                 x, reason = soften(x, mu, max_steps=thick_steps)
