@@ -12,7 +12,6 @@ needs them, so ``--help`` stays fast.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -292,6 +291,8 @@ def cmd_fold(args, stdout, stderr, stdin=None):
     if args.json:
         info = dict(run.summary, input=str(plan.source), output=str(plan.target), units=document.unit_system,
                     absolute_tolerance=document.absolute_tolerance, layer=layer, objects_written=len(written))
+        import json
+
         stdout.write(json.dumps(info, indent=2) + "\n")
     else:
         stderr.write(f"curvedit: {fold.describe(run, output=plan.target, layer=layer, written=len(written))}\n")
@@ -333,6 +334,8 @@ def _fold_sheet(args, stdout, stderr, stdin):
     if args.json:
         info = dict(run.summary, input=str(plan.source), output=str(plan.target), layer=layer,
                     objects_written=len(written))
+        import json
+
         stdout.write(json.dumps(info, indent=2) + "\n")
     else:
         stderr.write(f"curvedit: {sheet.describe_sheet(run, output=plan.target, layer=layer, written=len(written))}\n")
@@ -390,6 +393,8 @@ def cmd_sweep(args, stdout, stderr, stdin=None):
                                     contact_sheet=args.contact_sheet, title=f"{plan.source.name} {run.name}")
         save(document, plan)
     if args.json:
+        import json
+
         stdout.write(json.dumps(dict(run.summary, output=str(plan.target), files=[str(p) for p in extras]),
                                 indent=2) + "\n")
     else:
@@ -459,24 +464,47 @@ COMMANDS = {"fold": cmd_fold, "report": cmd_report, "preview": cmd_preview, "bat
             "pattern": cmd_pattern, "sweep": cmd_sweep, "view": cmd_view, "rhino-setup": cmd_rhino_setup}
 
 
+#: Container allocations between the collector's youngest passes while ``curvedit`` runs (Python's default: 700).
+PROGRAM_GC_THRESHOLD = 100_000
+
+
 def main(argv=None, stdout=None, stderr=None, stdin=None):
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    Without ``argv`` it is the program (``curvedit ...``, ``sys.argv``),
+    whose process ends when it returns: the cyclic garbage collector then
+    runs less often (:data:`PROGRAM_GC_THRESHOLD`), and at the end every
+    object is frozen out of its way. Its passes over the tens of thousands
+    of objects that numpy, rhino3dm and the package import (none of them
+    garbage) cost 10-15 ms of a small fold, and the interpreter's last full
+    pass at exit 15-30 ms more. Garbage is still collected, only less often.
+    """
+    if argv is not None:
+        return _main(argv, stdout, stderr, stdin)
+    import gc
+
+    gc.set_threshold(max(gc.get_threshold()[0], PROGRAM_GC_THRESHOLD), *gc.get_threshold()[1:])
+    try:
+        return _main(sys.argv[1:], stdout, stderr, stdin)
+    finally:
+        gc.freeze()
+
+
+def _main(argv, stdout, stderr, stdin):
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
     parser = build_parser()
     try:
-        args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        args = parser.parse_args(join_negative_values(list(argv)))
     except SystemExit as stop:  # --help, --version, usage errors
         return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
     if args.command is None:
         parser.print_help(stderr)
         return EXIT_BAD_INPUT
-    if "numpy" not in sys.modules:
-        # The command runs BLAS on one thread (below); said before numpy is
-        # imported, OpenBLAS does not start the thread pool it would then
-        # idle (about 50 ms of the start-up; a value the user set is kept).
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from .threads import blas_threads_for
+    from .threads import blas_threads_for, start_blas_on_one_thread
+
+    # The command runs BLAS on one thread (below): said before numpy is imported, OpenBLAS starts so.
+    start_blas_on_one_thread()
 
     try:
         # One BLAS thread for the whole command: on shared cores a thread pool stalls small solves for seconds.

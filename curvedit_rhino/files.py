@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
-import shutil
-import tempfile
 from pathlib import Path
+
+#: Tries at a fresh temporary name before giving up (each name has 32 random bits).
+TEMPORARY_NAME_TRIES = 100
 
 
 @contextlib.contextmanager
@@ -29,13 +31,14 @@ def atomic_path(path):
     path = Path(os.path.realpath(path))
     mode = target_mode(path)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        tmp = _new_temporary(path)
     except OSError as error:
         raise InputError(f"{path}: cannot be written ({error.strerror})") from None
-    os.close(fd)
     try:
         yield tmp
         if path.exists() and not path.is_file():
+            import shutil
+
             with open(tmp, "rb") as source, open(path, "wb") as target:
                 shutil.copyfileobj(source, target)
         else:
@@ -46,6 +49,23 @@ def atomic_path(path):
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def _new_temporary(path):
+    """Create ``.NAME.XXXXXXXX.tmp`` beside ``path`` (mode 0600, never an existing file); returns its path.
+
+    What ``tempfile.mkstemp`` does, without importing tempfile and random
+    (about 2 ms of a command's start-up).
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(TEMPORARY_NAME_TRIES):
+        tmp = str(path.parent / f".{path.name}.{os.urandom(4).hex()}.tmp")
+        try:
+            os.close(os.open(tmp, flags, 0o600))
+        except FileExistsError:
+            continue
+        return tmp
+    raise FileExistsError(errno.EEXIST, "no free temporary name")
 
 
 def check_writable(path, what="output"):

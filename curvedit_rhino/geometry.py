@@ -171,7 +171,7 @@ def closest_points_on_polyline(polyline, queries, window=4):
 BRUTE_FORCE_PAIRS = 1 << 20
 
 
-def _nearest_vertex(vertices, queries, chunk=1 << 17):
+def _nearest_vertex(vertices, queries, chunk=1 << 15):
     """Index of the nearest of ``vertices`` (k, 3) to each query, (q,) int."""
     if len(vertices) * len(queries) > BRUTE_FORCE_PAIRS:
         from scipy.spatial import cKDTree
@@ -179,15 +179,20 @@ def _nearest_vertex(vertices, queries, chunk=1 << 17):
         return cKDTree(vertices).query(queries)[1]
     # |q - v|^2 = |q|^2 + |v|^2 - 2 q.v as one matrix product, about the vertices' centre so
     # that a drawing far from the origin keeps its digits; a near tie may pick a neighbour,
-    # which the refinement that follows puts right.
+    # which the refinement that follows puts right. |q|^2 is the same along a row: left out.
     centre = vertices.mean(axis=0)
     v, q = vertices - centre, queries - centre
     v2 = np.einsum("ij,ij->i", v, v)
+    minus_2vt = -2.0 * v.T  # times a power of two: q.(-2v) is -2 (q.v) exactly
     out = np.empty(len(queries), dtype=np.int64)
     rows = max(1, chunk // len(vertices))
+    # One block of distances, reused: it stays in cache, and fresh blocks of a megabyte each cost page faults.
+    block = np.empty((min(rows, len(queries)), len(vertices)))
     for start in range(0, len(queries), rows):
-        block = q[start:start + rows]
-        out[start:start + rows] = np.argmin(v2[None, :] - 2.0 * (block @ v.T), axis=1)
+        d = block[:len(q[start:start + rows])]
+        np.matmul(q[start:start + rows], minus_2vt, out=d)
+        d += v2
+        out[start:start + rows] = np.argmin(d, axis=1)
     return out
 
 

@@ -7,6 +7,7 @@ writing), and it imports nothing from the command layer. Its failures
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import uuid
 from dataclasses import dataclass
@@ -422,24 +423,48 @@ def probe_read(path, *, seconds=None, memory=None):
         except BaseException:
             os._exit(4)
     start, reason, pause = time.monotonic(), None, 0.0005
-    while True:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        if time.monotonic() - start > seconds:
-            reason = f"takes more than {seconds:g} s to read (damaged?)"
-        elif _resident_bytes(pid) > memory:
-            reason = f"grows past {memory / 2**20:.0f} MB while being read (damaged?)"
-        if reason:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            raise InputError(f"{path}: {reason}; nothing read")
-        time.sleep(pause)
-        pause = min(2.0 * pause, 0.02)  # a small file is read in a millisecond or two: look soon, then less often
+    with _exit_waiter(pid) as wait:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() - start > seconds:
+                reason = f"takes more than {seconds:g} s to read (damaged?)"
+            elif _resident_bytes(pid) > memory:
+                reason = f"grows past {memory / 2**20:.0f} MB while being read (damaged?)"
+            if reason:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                raise InputError(f"{path}: {reason}; nothing read")
+            wait(pause)
+            pause = min(2.0 * pause, 0.02)  # a small file is read in a millisecond or two: look soon, then less often
     if os.WIFSIGNALED(status):
         number = os.WTERMSIG(status)
         name = signal.Signals(number).name if number in signal.Signals._value2member_map_ else str(number)
         raise InputError(f"{path}: the .3dm file is damaged: it crashes the reader (signal {number}, {name})")
+
+
+@contextlib.contextmanager
+def _exit_waiter(pid):
+    """Yield ``wait(seconds)``: a pause that ends early when the child ``pid`` exits.
+
+    Through a process file descriptor (Linux 5.3 and later), which becomes
+    readable when the child ends, so a read that takes 3 ms is noticed at
+    3 ms, not at the end of the pause under way; elsewhere a plain sleep.
+    """
+    import time
+
+    try:
+        fd = os.pidfd_open(pid)
+    except (AttributeError, OSError):
+        yield time.sleep
+        return
+    import select
+
+    try:
+        yield lambda seconds: select.select([fd], [], [], seconds)
+    finally:
+        os.close(fd)
 
 
 def _resident_bytes(pid):

@@ -150,6 +150,48 @@ def test_blas_threads_limited_for_small_problems():
         pass  # a large problem keeps the default: nothing to check but that it runs
 
 
+def test_blas_started_on_one_thread_needs_no_threadpoolctl():
+    # A fresh process, as the command line starts: OPENBLAS_NUM_THREADS said before numpy's import.
+    import ast
+    import os
+    import subprocess
+
+    script = ("import sys\n"
+              "from curvedit_rhino import threads\n"
+              "threads.start_blas_on_one_thread()\n"
+              "import numpy\n"
+              "with threads.blas_threads_for(100):\n"
+              "    loaded = 'threadpoolctl' in sys.modules\n"
+              "import threadpoolctl\n"
+              "counts = [i['num_threads'] for i in threadpoolctl.threadpool_info() if i['user_api'] == 'blas']\n"
+              "print(loaded, counts)\n")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["PYTHONPATH"] = str(HERE.parent)
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout
+    loaded, counts = out.split(" ", 1)
+    assert loaded == "False"
+    counts = ast.literal_eval(counts)
+    assert counts and all(n == 1 for n in counts)  # numpy's OpenBLAS started on one thread
+    # A value the user set is kept, and then threadpoolctl limits as before.
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.startswith("True")
+
+
+def test_temporary_files_are_new_private_and_found_by_the_cleanup(tmp_path):
+    from curvedit_rhino import files
+
+    target = tmp_path / "drawing.3dm"
+    made = {files._new_temporary(target) for _ in range(20)}
+    assert len(made) == 20
+    for name in made:
+        assert (Path(name).stat().st_mode & 0o777) == 0o600
+    assert set(map(str, files.remove_temporary_files(tmp_path, "drawing.3dm"))) == made
+    with files.atomic_path(target) as tmp:
+        Path(tmp).write_bytes(b"x")
+    assert target.read_bytes() == b"x" and list(tmp_path.iterdir()) == [target]
+
+
 def test_dense_and_banded_factors_give_the_same_steps(monkeypatch):
     import scipy.linalg  # noqa: F401 - the banded path's module, present for the reference
 

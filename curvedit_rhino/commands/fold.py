@@ -14,7 +14,6 @@ Figure 11) is :mod:`.fold_on_edge`'s; :func:`fold_command` hands it over.
 """
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -548,6 +547,8 @@ def export_fold_file(run, path, unit_system, title):
     from ..fold_format import fold_document
 
     document = fold_document(run.result, unit_system=unit_system, title=title)
+    import json
+
     write_text(Path(path), json.dumps(document, indent=1) + "\n")
 
 
