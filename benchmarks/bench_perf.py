@@ -239,55 +239,110 @@ def run_seconds(args, repeats, env=None):
     return min(times)
 
 
-BULK_FOLD = """
+#: The fold through ``main(argv)``: the command as a library call, the collector at Python's defaults
+#: (as the program ran before it set them, see curvedit_rhino.cli.main).
+MAIN_ARGV = """
 import sys
-from curvedit_rhino import rhino_io
 from curvedit_rhino.cli import main
 
 code = main(sys.argv[1:])
 print('scipy imported:', any(m == 'scipy' or m.startswith('scipy.') for m in sys.modules), file=sys.stderr)
+print('threadpoolctl imported:', 'threadpoolctl' in sys.modules, file=sys.stderr)
 sys.exit(code)
 """
+
+#: Where the time of one fold goes, in its own process: imports, then the command's steps (ms).
+STAGES = """
+import functools, importlib, sys, time
+marks = [("start", time.perf_counter())]
+from curvedit_rhino.threads import start_blas_on_one_thread
+start_blas_on_one_thread()
+for name in ("numpy", "rhino3dm", "curvedit_rhino.cli", "curvedit_rhino.commands.fold",
+             "curvedit_rhino.commands.output", "curvedit_rhino.rhino_io", "curvedit_rhino.api",
+             "curvedit_rhino.solvers.newton"):
+    importlib.import_module(name)
+    marks.append(("import " + name, time.perf_counter()))
+spent = []
+def timed(module, attr, label):
+    module = importlib.import_module(module)
+    inner = getattr(module, attr)
+    @functools.wraps(inner)
+    def outer(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            spent.append((label, time.perf_counter() - t0))
+    setattr(module, attr, outer)
+timed("curvedit_rhino.rhino_io", "probe_read", "guarded read (fork, the child reads)")
+timed("curvedit_rhino.cli", "_document", "document opened (guarded read, then read here)")
+timed("curvedit_rhino.rhino_io", "sample_curve", "sampling the three curves")
+timed("curvedit_rhino.api", "grid_network", "drawing checks and the grid")
+timed("curvedit_rhino.solvers.newton", "solve", "solve")
+timed("curvedit_rhino.api", "fold_polylines", "fold_polylines (checks, grid, solve, result)")
+timed("curvedit_rhino.commands.output", "write_run", "records added and the file written (atomic)")
+from curvedit_rhino.cli import main
+t0 = time.perf_counter()
+main(sys.argv[1:])
+marks.append(("the command (main)", time.perf_counter()))
+totals = {}
+for label, seconds in spent:
+    totals[label] = totals.get(label, 0.0) + seconds
+for (_, a), (label, b) in zip(marks, marks[1:]):
+    print(f"{label}\t{(b - a) * 1e3:.1f}")
+for label, seconds in totals.items():
+    print(f"  {label}\t{seconds * 1e3:.1f}")
+"""
+
+
+def stage_table(py, fold_args, env, repeats):
+    """Per stage, the least of ``repeats`` processes' ms."""
+    best = {}
+    for _ in range(repeats):
+        out = subprocess.run([py, "-c", STAGES, *fold_args], check=True, capture_output=True, text=True, env=env)
+        for line in out.stdout.splitlines():
+            label, ms = line.split("\t")
+            best[label] = min(best.get(label, math.inf), float(ms))
+    return [[label, f"{ms:.1f}"] for label, ms in best.items()]
 
 
 def point_startup(repeats, tmp, installed=None):
     say("## 4. Start-up (fold of fig10_b, 20 divisions, 60 degrees, end to end)")
     say()
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    py = sys.executable
+    repeats = max(repeats, 5)
+    source = Path(tmp) / "fig10_b.3dm"
+    source.write_bytes((ROOT / "samples_3dm" / "fig10_b.3dm").read_bytes())
+    fold_args = ["fold", str(source), "--edge1", "edge1", "--fold", "fold", "--edge2", "edge2", "--divisions", "20",
+                 "--angle", "60", "-o", str(Path(tmp) / "x.3dm"), "--overwrite"]
+    # A non-editable install (its own byte code, no editable finder) is the user's case; else this checkout.
+    if installed:
+        py, env, where = installed, {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}, "non-editable install"
+    else:
+        py, env, where = sys.executable, dict(os.environ, PYTHONPATH=str(ROOT)), "this checkout (PYTHONPATH)"
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # byte code written once, then read, as an installed package is
+    env.pop("OPENBLAS_NUM_THREADS", None)
+    subprocess.run([py, "-m", "curvedit_rhino.cli", *fold_args], check=True, capture_output=True, env=env)
     rows = []
-    for module in ("numpy", "scipy.linalg", "scipy.spatial", "rhino3dm", "curvedit_rhino.api"):
-        seconds = run_seconds([py, "-c", f"import {module}"], repeats, env)
-        rows.append([f"python -c 'import {module}'", f"{seconds:.3f}"])
-    fold_args = ["fold", str(ROOT / "samples_3dm" / "fig10_b.3dm"), "--edge1", "edge1", "--fold", "fold",
-                 "--edge2", "edge2", "--divisions", "20", "--angle", "60", "-o", str(Path(tmp) / "x.3dm"),
-                 "--overwrite"]
-    plain = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env)
-    bulk = run_seconds([py, "-c", BULK_FOLD, *fold_args], repeats, env)
-    # The former start-up: OpenBLAS starting its pool of one thread per core at numpy's import.
+    for code in ("pass", "import numpy", "import rhino3dm", "import numpy, rhino3dm", "import curvedit_rhino.api"):
+        rows.append([f"python -c '{code}'", f"{run_seconds([py, '-c', code], repeats, env):.3f}"])
+    program = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env)
+    library = run_seconds([py, "-c", MAIN_ARGV, *fold_args], repeats, env)
     pooled = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats,
                          dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())))
-    rows.append(["curvedit fold (PointAt sampling, as the CLI is now)", f"{plain:.3f}"])
-    rows.append(["curvedit fold with bulk NURBS sampling wired", f"{bulk:.3f}"])
-    rows.append([f"curvedit fold, OpenBLAS pool of {os.cpu_count()} started at import (former)", f"{pooled:.3f}"])
-    if installed:
-        # A non-editable install (its own byte code, no editable finder): the user's case.
-        env_installed = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-        exe = [installed, "-m", "curvedit_rhino.cli", *fold_args]
-        rows.append(["curvedit fold, non-editable install", f"{run_seconds(exe, repeats, env_installed):.3f}"])
-        rows.append(["python -c pass, non-editable install's interpreter",
-                     f"{run_seconds([installed, '-c', 'pass'], repeats, env_installed):.3f}"])
-        rows.append([f"curvedit fold, non-editable install, OpenBLAS pool of {os.cpu_count()} (former)",
-                     f"{run_seconds(exe, repeats, dict(env_installed, OPENBLAS_NUM_THREADS=str(os.cpu_count()))):.3f}"])
-    rows.append(["python -c pass (this interpreter, PYTHONPATH=worktree)",
-                 f"{run_seconds([py, '-c', 'pass'], repeats, env):.3f}"])
-    done = subprocess.run([py, "-c", BULK_FOLD, *fold_args], check=True, capture_output=True, text=True, env=env)
-    say(f"({load()}; one process per row, min of {repeats})")
+    rows.append(["curvedit fold (the program: python -m curvedit_rhino.cli)", f"{program:.3f}"])
+    rows.append(["the same fold through main(argv) (collector at Python's defaults)", f"{library:.3f}"])
+    rows.append([f"the program, OpenBLAS pool of {os.cpu_count()} asked (threadpoolctl limits it)", f"{pooled:.3f}"])
+    done = subprocess.run([py, "-c", MAIN_ARGV, *fold_args], check=True, capture_output=True, text=True, env=env)
+    say(f"{where}: {py} ({load()}; one process per row, min of {repeats}; byte code written by a first run)")
     say()
     table(["what", "wall s"], rows)
-    say(done.stderr.strip().splitlines()[-1] + " (a small fold factors J J^T with numpy and finds closest "
-        "points by brute force: neither scipy.linalg nor scipy.spatial is imported)")
+    say("; ".join(done.stderr.strip().splitlines()[-2:]) + " (a small fold factors J J^T with numpy and finds "
+        "closest points by brute force; OpenBLAS started on one thread needs no limit)")
     say()
+    say(f"Where the time of one fold goes, inside its process (ms, least of {repeats} processes; the "
+        "interpreter's start before and its exit after are not in it):")
+    say()
+    table(["stage", "ms"], stage_table(py, fold_args, env, repeats))
     doc = Document(ROOT / "samples_3dm" / "fig10_b.3dm")
     import rhino3dm
 

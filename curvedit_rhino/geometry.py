@@ -265,6 +265,10 @@ def plane_normal_convention(normal):
     return normal
 
 
+#: Points from which :func:`fit_plane` takes the SVD of their QR factor's R instead of theirs.
+QR_FIRST_FROM = 4096
+
+
 def fit_plane(points):
     """Least-squares plane through points.
 
@@ -283,9 +287,14 @@ def fit_plane(points):
     """
     points = np.asarray(points, dtype=float)
     origin = points.mean(axis=0)
-    _, sv, vt = np.linalg.svd(points - origin, full_matrices=False)
+    centred = points - origin
+    if len(centred) >= QR_FIRST_FROM:
+        # The singular values and vectors of R (3 x 3) are those of the points: half the time of their SVD.
+        _, sv, vt = np.linalg.svd(np.linalg.qr(centred, mode="r"))
+    else:
+        _, sv, vt = np.linalg.svd(centred, full_matrices=False)
     normal = plane_normal_convention(vt[2])
-    deviation = float(np.abs((points - origin) @ normal).max())
+    deviation = float(np.abs(centred @ normal).max())
     if sv[1] <= 1e-12 * max(sv[0], 1e-300):
         raise InputError("the curves lie on one straight line: they span no sheet")
     return origin, normal, deviation

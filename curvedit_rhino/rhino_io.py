@@ -263,7 +263,11 @@ class Document:
         shared by every call for the same run, so one click selects the whole run.
         """
         group = self._run_group(run_name)
-        return [self._add(record, self._run_layer(run_name, record.role), group) for record in records]
+        layers = {}  # role -> layer index: looked up (and made) once per role, not once per record
+        for record in records:
+            if record.role not in layers:
+                layers[record.role] = self._run_layer(run_name, record.role)
+        return [self._add(record, layers[record.role], group) for record in records]
 
     def _run_group(self, run_name):
         """Index of the run's group, created when missing."""
@@ -518,8 +522,11 @@ def _interpolating_curve(points, degree, name):
     return curve
 
 
+_NO_PARENT = uuid.UUID(int=0)
+
+
 def _is_root(layer):
-    return layer.ParentLayerId == uuid.UUID(int=0)
+    return layer.ParentLayerId == _NO_PARENT
 
 
 def _kind(obj):

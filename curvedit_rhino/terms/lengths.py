@@ -53,7 +53,9 @@ class SpringLengths:
         """
         vec = self.vectors(x)
         length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
-        pull = ((stiffness * (length - self.rest) / length)[:, None] * vec).T
+        # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
+        pull = np.multiply(vec.T, stiffness * (length - self.rest) / length, out=np.empty((3, len(vec))))
+        del vec, length
         # bincount, not numpy.add.at: the same sums, an order of magnitude faster.
         n = len(x)
         return np.column_stack([np.bincount(self._first, weights=pull[k], minlength=n)
