@@ -136,7 +136,9 @@ class Tolerance:
     def of_points(cls, points, absolute=None) -> "Tolerance":
         """Tolerance for a model made of these points, (n, 3) float (finite)."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
+        high, low = points.max(axis=0), points.min(axis=0)
         with np.errstate(over="ignore", invalid="ignore"):  # a drawing near the largest doubles: size inf
-            size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-        magnitude = float(np.abs(points).max()) if len(points) else 0.0
+            size = float(np.linalg.norm(high - low))
+        # The largest |coordinate| is at a column's largest or smallest value (no copy of the points' sizes).
+        magnitude = float(max(np.abs(high).max(), np.abs(low).max()))
         return cls(size=size if size > 0 else 1.0, absolute=absolute, magnitude=magnitude)

@@ -75,20 +75,30 @@ class Monitor:
         strain = self.springs.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
-    def measure(self, positions, strain=None):
-        """(max strain, rms strain, largest residual force) of these positions (``strain``: theirs, if known)."""
-        strain = self.springs.strains(positions) if strain is None else strain
+    def measure(self, positions, strain=None, vectors=None):
+        """(max strain, rms strain, largest residual force) of these positions.
+
+        ``strain``, ``vectors``: theirs, if known (:meth:`_strains`).
+        """
+        if strain is None:
+            strain, vectors = self._strains(positions)
         if not np.all(np.isfinite(strain)):
             return np.inf, np.inf, np.inf
-        force = self.springs.forces(positions, 1.0 / self.springs.rest)
+        force = self.springs.forces(positions, 1.0 / self.springs.rest, vectors=vectors)
         return (
             float(np.abs(strain).max()),
             math.sqrt(float(np.einsum("i,i", strain, strain)) / len(strain)),
             math.sqrt(float(np.einsum("ij,ij->i", force, force).max())),
         )
 
-    def _keep_detail(self, positions, seconds, strain=None):
-        max_s, rms_s, force = self.measure(positions, strain)
+    def _strains(self, positions):
+        """Every spring's strain, and (vectors, lengths) of the springs it came from (for the force)."""
+        vectors = self.springs.vectors(positions)
+        lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+        return lengths / self.springs.rest - 1.0, (vectors, lengths)  # as SpringLengths.strains
+
+    def _keep_detail(self, positions, seconds, strain=None, vectors=None):
+        max_s, rms_s, force = self.measure(positions, strain, vectors)
         self.detail.append((self.iteration, seconds, max_s, rms_s, force))
 
     def check(self, positions, *, final=True):
@@ -99,12 +109,13 @@ class Monitor:
         """
         seconds = time.perf_counter() - self.t0
         with np.errstate(invalid="ignore", over="ignore"):
-            strain = self.springs.strains(positions)  # once, for the stop and the detail
+            strain, vectors = self._strains(positions)  # once, for the stop and the detail
             max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
         self.history.append((seconds, max_s))
         if _log_spaced(self.iteration):
             with np.errstate(invalid="ignore", over="ignore"):
-                self._keep_detail(positions, seconds, strain)
+                self._keep_detail(positions, seconds, strain, vectors)
+        del vectors
         for level in MILESTONES if self.on_target else ():
             if max_s <= level and level not in self.time_to:
                 self.time_to[level] = seconds

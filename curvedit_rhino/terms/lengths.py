@@ -45,14 +45,16 @@ class SpringLengths:
         e = self.vectors(x)
         return np.sqrt(np.einsum("ij,ij->i", e, e)) / self.rest - 1.0
 
-    def forces(self, x, stiffness=1.0):
+    def forces(self, x, stiffness=1.0, vectors=None):
         """(n, 3) float: sum over springs of stiffness * (D - d) along each spring, pulling its ends together.
 
         With ``stiffness=1`` this is the paper's move (3.3.6); with
         ``1 / d`` the elastic force of springs of axial stiffness EA = 1.
+        ``vectors``: ``(self.vectors(x), their lengths)`` where the caller has them.
         """
-        vec = self.vectors(x)
-        length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
+        vec, length = (self.vectors(x), None) if vectors is None else vectors
+        if length is None:
+            length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
         # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
         pull = np.multiply(vec.T, stiffness * (length - self.rest) / length, out=np.empty((3, len(vec))))
         del vec, length
