@@ -101,6 +101,22 @@ def vertex_tangents(points):
     return tangents
 
 
+def _vertex_tangents_at(points, vertices):
+    """:func:`vertex_tangents` at some vertices only, (k, 3) float (the same values, without all the others)."""
+    last_segment = len(points) - 2
+    before = np.clip(vertices - 1, 0, last_segment)  # the segment into each vertex (the first one's: its own)
+    after = np.clip(vertices, 0, last_segment)  # and out of it (the last one's: the one into it)
+    into, out = points[before + 1] - points[before], points[after + 1] - points[after]
+    into /= np.linalg.norm(into, axis=1)[:, None]
+    out /= np.linalg.norm(out, axis=1)[:, None]
+    mean = into + out
+    norm = np.linalg.norm(mean, axis=1)
+    tangents = np.where(norm[:, None] > 1e-12, mean / np.maximum(norm, 1e-300)[:, None], into)
+    first, end = vertices == 0, vertices == last_segment + 1
+    tangents[first], tangents[end] = out[first], into[end]
+    return tangents
+
+
 def closest_points_on_polyline(polyline, queries, window=4):
     """Closest points on a polyline and the unit tangent there.
 
@@ -158,10 +174,10 @@ def closest_points_on_polyline(polyline, queries, window=4):
         pick = np.argmin(d2, axis=1)
         rows = np.arange(len(segs))
         best_seg[sl], best_t[sl] = segs[rows, pick], t[rows, pick]
-    tangents_v = vertex_tangents(polyline)
     s = arc_lengths(polyline)
     points = seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]
-    tangents = (1.0 - best_t)[:, None] * tangents_v[best_seg] + best_t[:, None] * tangents_v[best_seg + 1]
+    tangents = ((1.0 - best_t)[:, None] * _vertex_tangents_at(polyline, best_seg)
+                + best_t[:, None] * _vertex_tangents_at(polyline, best_seg + 1))
     tangents /= np.linalg.norm(tangents, axis=1)[:, None]
     return points, tangents, s[best_seg] + best_t * (s[best_seg + 1] - s[best_seg])
 
