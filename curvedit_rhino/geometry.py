@@ -386,17 +386,18 @@ def first_crossing_2d(polylines, tol, chunk=1 << 18):
     starts = [p[:-1] for p in polylines]
     ends = [p[1:] for p in polylines]
     lengths = [np.sqrt(np.einsum("ij,ij->i", e - s, e - s)) for s, e in zip(starts, ends)]
-    every = np.concatenate(polylines)
-    extent = float(max(np.ptp(every, axis=0).max(), 1e-300))
+    # Each polyline's extremes, not those of all of them joined: the same numbers, without the copy.
+    high = np.max([p.max(axis=0) for p in polylines if len(p)], axis=0)
+    lowest = np.min([p.min(axis=0) for p in polylines if len(p)], axis=0)
+    extent = float(max((high - lowest).max(), 1e-300))
     count = sum(len(length) for length in lengths)
     mean = sum(float(length.sum()) for length in lengths) / max(count, 1)
     # Twice the mean length: few segments are split into pieces (the slow
     # part); no smaller than the reach, nor so small that the grid's integer
     # keys overflow.
     cell = max(2.0 * mean, 2.0 * tol, extent * 1e-7, 1e-300)
-    low = every.min(axis=0) - 2.0 * cell
-    width = int(np.ceil((every[:, 0].max() - low[0]) / cell)) + 4
-    del every
+    low = lowest - 2.0 * cell
+    width = int(np.ceil((high[0] - low[0]) / cell)) + 4
     # Two segments within tol of each other have boxes grown by tol / 2 that
     # overlap: they share a cell.
     binned = []

@@ -171,7 +171,7 @@ def prepare_curves(curves, *, names=None, tolerance=None, absolute_tolerance=Non
     names = list(names) if names is not None else _default_names(len(curves))
     arrays = [_point_array(name, points) for name, points in zip(names, curves)]
     if tolerance is None:
-        tolerance = Tolerance.of_points(np.concatenate(arrays), absolute=absolute_tolerance)
+        tolerance = Tolerance.of_points(arrays, absolute=absolute_tolerance)
     tolerance.check_resolution("the curves")
     cleaned = [_open_curve(name, points, tolerance) for name, points in zip(names, arrays)]
     tol = tolerance.length

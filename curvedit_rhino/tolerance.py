@@ -134,9 +134,15 @@ class Tolerance:
 
     @classmethod
     def of_points(cls, points, absolute=None) -> "Tolerance":
-        """Tolerance for a model made of these points, (n, 3) float (finite)."""
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        high, low = points.max(axis=0), points.min(axis=0)
+        """Tolerance for a model made of these points, (n, 3) float (finite), or a list of such arrays."""
+        if isinstance(points, (list, tuple)) and points and all(np.ndim(p) == 2 for p in points):
+            # The extremes of each array: those of all of them joined, without the copy.
+            parts = [np.asarray(p, dtype=float).reshape(-1, 3) for p in points]
+            high = np.max([p.max(axis=0) for p in parts], axis=0)
+            low = np.min([p.min(axis=0) for p in parts], axis=0)
+        else:
+            points = np.asarray(points, dtype=float).reshape(-1, 3)
+            high, low = points.max(axis=0), points.min(axis=0)
         with np.errstate(over="ignore", invalid="ignore"):  # a drawing near the largest doubles: size inf
             size = float(np.linalg.norm(high - low))
         # The largest |coordinate| is at a column's largest or smallest value (no copy of the points' sizes).
