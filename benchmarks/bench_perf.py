@@ -1,6 +1,6 @@
 """Issue 15, performance at every size: each point old against new, side by side, in one run.
 
-    python benchmarks/bench_perf.py [--quick] [--markdown docs/bench_perf.md]
+    python benchmarks/bench_perf.py [--quick] [--installed PYTHON] [--markdown docs/bench_perf.md]
 
 Points (each time the minimum of ``--repeats`` runs, seconds):
 
@@ -13,8 +13,11 @@ Points (each time the minimum of ``--repeats`` runs, seconds):
 3. threads: a 2-norm of a long vector and one banded Cholesky factor and
    solve, on one BLAS thread and on the default pool; a solve with and
    without the solvers' own limit (``curvedit_rhino.threads``);
-4. start-up: import times and the fold command end to end (subprocesses),
-   with PointAt sampling and with the bulk NURBS sampling;
+4. start-up: import times and the fold command end to end (subprocesses,
+   the least of at least 5; with ``--installed PYTHON`` through a
+   non-editable install), as the program and through ``main(argv)`` (the
+   collector at Python's defaults), where the time of one fold goes inside
+   its process, and PointAt sampling against the bulk NURBS sampling;
 5. the drawing checks' crossing test: the former k-d tree loop (a copy kept
    here) against the grid;
 6. size: the closest-point search (the former window, a copy kept here,
