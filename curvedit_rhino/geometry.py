@@ -23,12 +23,19 @@ def drop_repeated_points(points, tol):
     -------
     (k, 3) float, k <= n, first and last point kept.
     """
+    return _drop_repeated(points, tol)[0]
+
+
+def _drop_repeated(points, tol):
+    """:func:`drop_repeated_points`, and the lengths of the segments when no point went (else None)."""
     points = np.asarray(points, dtype=float)
     if len(points) < 2:
-        return points
+        return points, None
     keep = np.ones(len(points), dtype=bool)
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
     short = np.nonzero(steps <= tol)[0] + 1  # points within tol of the one before
+    if not len(short):
+        return points.copy(), steps
     # A point goes only if it is within tol of the last point kept: a run of
     # short steps (a densely sampled stretch) thins out instead of vanishing.
     last = -1
@@ -42,7 +49,7 @@ def drop_repeated_points(points, tol):
     kept = points[keep]
     if not keep[-1] and len(kept) > 1:
         kept[-1] = points[-1]  # keep the true end point, drop the one before it
-    return kept
+    return kept, None
 
 
 def arc_lengths(points):

@@ -225,8 +225,11 @@ def _open_curve(name, points, tolerance):
     the corner would be cut and the division points shift along the curve.
     """
     tol = tolerance.length
-    points = geometry.drop_repeated_points(points, tolerance.repeat)
-    length = geometry.arc_lengths(points)[-1] if len(points) > 1 else 0.0
+    points, steps = geometry._drop_repeated(points, tolerance.repeat)
+    if steps is None:
+        length = geometry.arc_lengths(points)[-1] if len(points) > 1 else 0.0
+    else:  # no point went: the lengths of its segments are those measured already
+        length = np.cumsum(steps)[-1]
     if len(points) < 2 or length <= tol:
         raise InputError(f"{name}: has zero length")
     if np.linalg.norm(points[-1] - points[0]) <= max(tol, 1e-9 * length):
