@@ -23,12 +23,19 @@ def drop_repeated_points(points, tol):
     -------
     (k, 3) float, k <= n, first and last point kept.
     """
+    return _drop_repeated(points, tol)[0]
+
+
+def _drop_repeated(points, tol):
+    """:func:`drop_repeated_points`, and the lengths of the segments when no point went (else None)."""
     points = np.asarray(points, dtype=float)
     if len(points) < 2:
-        return points
+        return points, None
     keep = np.ones(len(points), dtype=bool)
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
     short = np.nonzero(steps <= tol)[0] + 1  # points within tol of the one before
+    if not len(short):
+        return points.copy(), steps
     # A point goes only if it is within tol of the last point kept: a run of
     # short steps (a densely sampled stretch) thins out instead of vanishing.
     last = -1
@@ -42,7 +49,7 @@ def drop_repeated_points(points, tol):
     kept = points[keep]
     if not keep[-1] and len(kept) > 1:
         kept[-1] = points[-1]  # keep the true end point, drop the one before it
-    return kept
+    return kept, None
 
 
 def arc_lengths(points):
@@ -98,6 +105,22 @@ def vertex_tangents(points):
     norm = np.linalg.norm(mean, axis=1)
     # A reversal (180 degree kink) has no bisector: fall back to the incoming segment.
     tangents[1:-1] = np.where(norm[:, None] > 1e-12, mean / np.maximum(norm, 1e-300)[:, None], seg[:-1])
+    return tangents
+
+
+def _vertex_tangents_at(points, vertices):
+    """:func:`vertex_tangents` at some vertices only, (k, 3) float (the same values, without all the others)."""
+    last_segment = len(points) - 2
+    before = np.clip(vertices - 1, 0, last_segment)  # the segment into each vertex (the first one's: its own)
+    after = np.clip(vertices, 0, last_segment)  # and out of it (the last one's: the one into it)
+    into, out = points[before + 1] - points[before], points[after + 1] - points[after]
+    into /= np.linalg.norm(into, axis=1)[:, None]
+    out /= np.linalg.norm(out, axis=1)[:, None]
+    mean = into + out
+    norm = np.linalg.norm(mean, axis=1)
+    tangents = np.where(norm[:, None] > 1e-12, mean / np.maximum(norm, 1e-300)[:, None], into)
+    first, end = vertices == 0, vertices == last_segment + 1
+    tangents[first], tangents[end] = out[first], into[end]
     return tangents
 
 
@@ -158,10 +181,10 @@ def closest_points_on_polyline(polyline, queries, window=4):
         pick = np.argmin(d2, axis=1)
         rows = np.arange(len(segs))
         best_seg[sl], best_t[sl] = segs[rows, pick], t[rows, pick]
-    tangents_v = vertex_tangents(polyline)
     s = arc_lengths(polyline)
     points = seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]
-    tangents = (1.0 - best_t)[:, None] * tangents_v[best_seg] + best_t[:, None] * tangents_v[best_seg + 1]
+    tangents = ((1.0 - best_t)[:, None] * _vertex_tangents_at(polyline, best_seg)
+                + best_t[:, None] * _vertex_tangents_at(polyline, best_seg + 1))
     tangents /= np.linalg.norm(tangents, axis=1)[:, None]
     return points, tangents, s[best_seg] + best_t * (s[best_seg + 1] - s[best_seg])
 
@@ -171,7 +194,7 @@ def closest_points_on_polyline(polyline, queries, window=4):
 BRUTE_FORCE_PAIRS = 1 << 20
 
 
-def _nearest_vertex(vertices, queries, chunk=1 << 17):
+def _nearest_vertex(vertices, queries, chunk=1 << 15):
     """Index of the nearest of ``vertices`` (k, 3) to each query, (q,) int."""
     if len(vertices) * len(queries) > BRUTE_FORCE_PAIRS:
         from scipy.spatial import cKDTree
@@ -179,15 +202,20 @@ def _nearest_vertex(vertices, queries, chunk=1 << 17):
         return cKDTree(vertices).query(queries)[1]
     # |q - v|^2 = |q|^2 + |v|^2 - 2 q.v as one matrix product, about the vertices' centre so
     # that a drawing far from the origin keeps its digits; a near tie may pick a neighbour,
-    # which the refinement that follows puts right.
+    # which the refinement that follows puts right. |q|^2 is the same along a row: left out.
     centre = vertices.mean(axis=0)
     v, q = vertices - centre, queries - centre
     v2 = np.einsum("ij,ij->i", v, v)
+    minus_2vt = -2.0 * v.T  # times a power of two: q.(-2v) is -2 (q.v) exactly
     out = np.empty(len(queries), dtype=np.int64)
     rows = max(1, chunk // len(vertices))
+    # One block of distances, reused: it stays in cache, and fresh blocks of a megabyte each cost page faults.
+    block = np.empty((min(rows, len(queries)), len(vertices)))
     for start in range(0, len(queries), rows):
-        block = q[start:start + rows]
-        out[start:start + rows] = np.argmin(v2[None, :] - 2.0 * (block @ v.T), axis=1)
+        d = block[:len(q[start:start + rows])]
+        np.matmul(q[start:start + rows], minus_2vt, out=d)
+        d += v2
+        out[start:start + rows] = np.argmin(d, axis=1)
     return out
 
 
@@ -260,6 +288,10 @@ def plane_normal_convention(normal):
     return normal
 
 
+#: Points from which :func:`fit_plane` takes the SVD of their QR factor's R instead of theirs.
+QR_FIRST_FROM = 4096
+
+
 def fit_plane(points):
     """Least-squares plane through points.
 
@@ -278,9 +310,14 @@ def fit_plane(points):
     """
     points = np.asarray(points, dtype=float)
     origin = points.mean(axis=0)
-    _, sv, vt = np.linalg.svd(points - origin, full_matrices=False)
+    centred = points - origin
+    if len(centred) >= QR_FIRST_FROM:
+        # The singular values and vectors of R (3 x 3) are those of the points: half the time of their SVD.
+        _, sv, vt = np.linalg.svd(np.linalg.qr(centred, mode="r"))
+    else:
+        _, sv, vt = np.linalg.svd(centred, full_matrices=False)
     normal = plane_normal_convention(vt[2])
-    deviation = float(np.abs((points - origin) @ normal).max())
+    deviation = float(np.abs(centred @ normal).max())
     if sv[1] <= 1e-12 * max(sv[0], 1e-300):
         raise InputError("the curves lie on one straight line: they span no sheet")
     return origin, normal, deviation
@@ -356,17 +393,18 @@ def first_crossing_2d(polylines, tol, chunk=1 << 18):
     starts = [p[:-1] for p in polylines]
     ends = [p[1:] for p in polylines]
     lengths = [np.sqrt(np.einsum("ij,ij->i", e - s, e - s)) for s, e in zip(starts, ends)]
-    every = np.concatenate(polylines)
-    extent = float(max(np.ptp(every, axis=0).max(), 1e-300))
+    # Each polyline's extremes, not those of all of them joined: the same numbers, without the copy.
+    high = np.max([p.max(axis=0) for p in polylines if len(p)], axis=0)
+    lowest = np.min([p.min(axis=0) for p in polylines if len(p)], axis=0)
+    extent = float(max((high - lowest).max(), 1e-300))
     count = sum(len(length) for length in lengths)
     mean = sum(float(length.sum()) for length in lengths) / max(count, 1)
     # Twice the mean length: few segments are split into pieces (the slow
     # part); no smaller than the reach, nor so small that the grid's integer
     # keys overflow.
     cell = max(2.0 * mean, 2.0 * tol, extent * 1e-7, 1e-300)
-    low = every.min(axis=0) - 2.0 * cell
-    width = int(np.ceil((every[:, 0].max() - low[0]) / cell)) + 4
-    del every
+    low = lowest - 2.0 * cell
+    width = int(np.ceil((high[0] - low[0]) / cell)) + 4
     # Two segments within tol of each other have boxes grown by tol / 2 that
     # overlap: they share a cell.
     binned = []
