@@ -11,7 +11,7 @@ from curvedit_rhino.cli import main
 HERE = Path(__file__).resolve().parent
 SAMPLES = HERE.parent / "samples_3dm"
 GOLDEN = HERE / "golden_sheet"
-TRIANGLES = "600"  # small meshes keep the regression fast; the study refines them
+TRIANGLES = "1000"  # small meshes keep the regression fast; the study refines them
 
 
 def sheet_samples():

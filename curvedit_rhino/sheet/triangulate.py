@@ -314,9 +314,27 @@ def build_flat_mesh(outlines, holes, creases, plane, tolerance, *, mesh_size=Non
     """
     snap = 1e-3 * tolerance.size if snap_tolerance is None else float(snap_tolerance)
     drawing = _Drawing.of(outlines, holes, plane, tolerance, snap)
+    asked = mesh_size
     mesh_size = drawing.mesh_size(mesh_size, triangles)
     prepared = [drawing.crease(k, crease) for k, crease in enumerate(creases, 1)]
     _refuse_meeting_creases(prepared, plane, max(tolerance.length, 1e-6 * tolerance.size))
+    mesh = _triangulate(drawing, prepared, plane, tolerance, mesh_size, joins, snap)
+    if asked is None:
+        # A triangle count asked: Triangle's quality refinement makes triangles smaller than the
+        # area bound (about 1.57 times as many as area / bound, measured), so the size is corrected
+        # twice at most by the counts it gives (within 10%).
+        wanted = DEFAULT_TRIANGLES if triangles is None else int(triangles)
+        for _ in range(2):
+            ratio = len(mesh.faces_vertices) / wanted
+            if abs(ratio - 1.0) <= 0.1:
+                break
+            mesh_size *= np.sqrt(ratio)
+            mesh = _triangulate(drawing, prepared, plane, tolerance, mesh_size, joins, snap)
+    return mesh
+
+
+def _triangulate(drawing, prepared, plane, tolerance, mesh_size, joins, snap):
+    """The FlatMesh of a checked drawing at one mesh size."""
     sampled_boundaries, end_index = drawing.resample_boundaries(prepared, mesh_size)
     sampled_creases = [resample(c.points, mesh_size, closed=c.closed)[0] for c in prepared]
     vertices, faces, face_piece, chains = [], [], [], [None] * len(prepared)
