@@ -75,7 +75,7 @@ def row_of(name, drawing, r):
 def section_cases(lines):
     cases = {"fig10-style strip": (sd.strip(), 1200), "annulus, 1 crease": (sd.annulus(1), 1200),
              "annulus, 2 creases": (sd.annulus(2), 800), "annulus, 2 creases (finer)": (sd.annulus(2), 1200),
-             "annulus, 3 creases": (sd.annulus(3), 1200),
+             "annulus, 3 creases": (sd.annulus(3), 1200), "annulus, 3 creases (40, -20, 40)": (sd.pleat3(), 1000),
              "fan (2 non-parallel creases)": (sd.fan(), 1200), "ellipse": (sd.ellipse(), 1200),
              "bean": (sd.bean(), 1200), "two joined pieces": (sd.two_pieces(), 1200)}
     lines += ["## (a) Isometry and held angles", "",
@@ -247,25 +247,30 @@ def section_scaling(lines, quick):
 
 
 def section_annuli(lines, quick):
-    lines += ["## (f) The 2- and 3-crease annuli: angle and width", "",
-              "Annuli of inner radius 0.5, creases evenly spaced, alternating valley and mountain, 1200 triangles "
-              "targeted.", "",
-              "| creases | outer radius | angle | triangles | converged | max strain | reached min / max (deg) |",
+    lines += ["## (f) The 2- and 3-crease annuli: angle, width, mesh", "",
+              "Annuli of inner radius 0.5, creases evenly spaced, alternating valley and mountain.", "",
+              "| creases | outer radius | angles | triangles | converged | max strain | reached min / max (deg) |",
               "| --- | --- | --- | --- | --- | --- | --- |"]
-    specs = [(2, 2.0, 20.0), (2, 3.0, 40.0), (3, 2.0, 20.0), (3, 3.5, 30.0)]
+    specs = [(2, 2.0, 20.0, None, 1200), (2, 3.0, 40.0, None, 1200), (3, 2.0, 20.0, None, 1200),
+             (3, 3.5, 30.0, None, 1200)]
+    # Three creases with the middle one folding half as far: the equal angles above stall.
+    specs += [(3, 2.0, None, [40.0, -20.0, 40.0], count) for count in (500, 1000, 1500, 2000)]
     if quick:
         specs = specs[:1]
     stalled = unfolding = 0
-    for creases, outer, angle in specs:
-        drawing = sd.annulus(creases, outer=outer, angle=angle)
-        r = fold(drawing, 1200, max_seconds=120, rulings=False)
+    for creases, outer, angle, angles, count in specs:
+        drawing = sd.annulus(creases, outer=outer, angle=angle or 0.0)
+        if angles is not None:
+            drawing["angles"] = angles
+        r = fold(drawing, count, max_seconds=120, rulings=False)
         stalled += not r.converged
         # A crease that comes within a degree of flat, or folds the other way, somewhere along it.
         unfolding += any(min(abs(a), abs(b)) < 1.0 or a * b < 0 for a, b in zip(r.angle_min, r.angle_max))
         reached = "; ".join(f"{a:.1f} / {b:.1f}" for a, b in zip(r.angle_min, r.angle_max))
-        lines.append(f"| {creases} | {outer:g} | {angle:g} | {len(r.faces_vertices)} | {r.converged} | "
+        asked = ", ".join(f"{a:g}" for a in drawing["angles"])
+        lines.append(f"| {creases} | {outer:g} | {asked} | {len(r.faces_vertices)} | {r.converged} | "
                      f"{r.max_strain:.2g} | {reached} |")
-        print("annulus", creases, outer, angle, r, flush=True)
+        print("annulus", creases, outer, asked, r, flush=True)
     lines += ["", (f"{stalled} of {len(specs)} stalled. In {unfolding} of {len(specs)}, converged or not, a crease "
                    "comes within a degree of flat or folds the other way somewhere along it: the saddle the sheet "
                    "buckles into takes the fold out of one sector."), ""]

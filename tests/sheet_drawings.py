@@ -14,6 +14,17 @@ def annulus(creases=1, inner=0.5, outer=2.0, angle=40.0):
     return {"outlines": [circle(outer)], "holes": [circle(inner)], "creases": [circle(r) for r in radii], "angles": angles}
 
 
+def pleat3(angle=40.0):
+    """Three concentric creases on a full annulus, valley, mountain, valley, the middle one folding half as far.
+
+    With all three at the same angle the sheet solver stalls (docs/sheet_method.md); at (40, -20, 40)
+    it converges on some meshes (about 900 to 1,000 triangles) and stalls on others.
+    """
+    drawing = annulus(3, angle=angle)
+    drawing["angles"] = [angle, -angle / 2, angle]
+    return drawing
+
+
 def strip(length=6.0, width=2.0, amplitude=0.6, angle=60.0, count=200):
     """Fig. 10 style: two edge curves (translated sines) joined by straight ends, the middle curve a crease."""
     s = np.linspace(0.0, length, count)
