@@ -62,6 +62,8 @@ def form_distance(coarse, fine):
 
 def order(values, sizes):
     values, sizes = np.asarray(values, float), np.asarray(sizes, float)
+    if len(values) < 2:
+        return float("nan")
     return float(np.polyfit(np.log(sizes), np.log(values), 1)[0])
 
 
@@ -110,10 +112,19 @@ def section_refinement(lines, quick):
         gap = f"{gaps[k][0]:.3g} / {gaps[k][1]:.3g}" if k < len(gaps) else ""
         lines.append(f"| {len(r.faces_vertices)} | {h[k]:.4f} | {r.converged} | {bend[k]:.4g} | {energy[k]:.6g} | "
                      f"{gap} | {r.seconds:.2f} |")
+    # Orders over the converged meshes only: a stalled solve's form is not the drawing's answer.
+    ok = [k for k, r in enumerate(runs) if r.converged]
+    pairs = [k for k in range(len(gaps)) if k in ok and k + 1 in ok]
+    h_ok, bend, energy = [h[k] for k in ok], [bend[k] for k in ok], [energy[k] for k in ok]
     de = np.abs(np.diff(energy))
-    o_bend, o_energy = order(bend, h), order(de, h[1:])
-    o_max, o_rms = order([g[0] for g in gaps], h[:-1]), order([g[1] for g in gaps], h[:-1])
-    lines += ["", (f"Orders in h (least squares over the meshes): largest non-crease dihedral {o_bend:.2f} (1 = it "
+    o_bend, o_energy = order(bend, h_ok), order(de, h_ok[1:])
+    o_max, o_rms = order([gaps[k][0] for k in pairs], [h[k] for k in pairs]), \
+        order([gaps[k][1] for k in pairs], [h[k] for k in pairs])
+    skipped = [str(len(runs[k].faces_vertices)) for k in range(len(runs)) if k not in ok]
+    if skipped:
+        lines += ["", f"Not converged, left out of the orders: {', '.join(skipped)} triangles."]
+    lines += ["", (f"Orders in h (least squares over the converged meshes): largest non-crease dihedral "
+                   f"{o_bend:.2f} (1 = it "
                    f"shrinks in proportion to the edge length); the energy's successive differences {o_energy:.2f}; "
                    f"the form's distance to the next mesh {o_max:.2f} (largest) and {o_rms:.2f} (rms). "
                    + ("The form converges." if o_rms > 0.5 else "The form does not converge measurably.")), ""]
