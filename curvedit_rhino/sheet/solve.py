@@ -440,6 +440,14 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             alpha *= 0.5
         return False, x, r, energy, None
 
+    def projected_gradient(x, g):
+        """Largest component of g's projection on the conditions' tangent space (identity metric)."""
+        kkt, _, _ = factor(x, with_bending=False)
+        if kkt is None:
+            return np.inf
+        u, _ = kkt.solve(g, np.zeros(conditions.count))
+        return float(np.abs(u).max())
+
     def optimise(x, r, rtol, max_steps):
         """Feasible descent of the bending (SQP); returns (x, r, reason, gradient start, gradient end).
 
@@ -487,6 +495,13 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 # No shorter step lowers the Lagrangian: at the floor the strain tolerance leaves (the
                 # tangential progress is then below the changes the feasibility corrections make), or stuck.
                 converged = g_now <= 10.0 * g_floor
+                if not converged and not reliable:
+                    # The multipliers could not be estimated here: measure the gradient's part on the
+                    # conditions' tangent space directly (least-squares multipliers, no residual in the
+                    # right-hand side to amplify), with one more factor.
+                    g_now = projected_gradient(x, g)
+                    kkt_scale["stationarity"] = g_now * rtol / g_floor
+                    converged = g_now <= 10.0 * g_floor
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
 
