@@ -102,7 +102,6 @@ class SheetCurvature:
         self.n = n
         self.rest = sheet.edges_restlength
         self.m = len(sheet.edges_vertices)
-        self.conditions = conditions
         self.bend_hinges = bending.hinges
         self.bend_weight = bending.root ** 2
         hold = conditions.hold
@@ -112,21 +111,12 @@ class SheetCurvature:
         bend_dofs = (3 * self.bend_hinges[:, :, None] + np.arange(3)).reshape(-1, 12)
         crease_dofs = (3 * self.crease_hinges[:, :, None] + np.arange(3)).reshape(-1, 12)
         self.pattern = BlockPattern(3 * n, [edge_dofs, bend_dofs, crease_dofs])
-        if hold.crease_hinges:
-            if hold.per_segment:
-                owner = np.arange(sum(len(h) for h in hold.crease_hinges))
-                weight = hold.sign * np.concatenate(hold.lengths)
-            else:
-                owner = np.concatenate([np.full(len(h), k) for k, h in enumerate(hold.crease_hinges)])
-                weight = np.concatenate([hold.sign * w / np.sum(w) * s for w, s in zip(hold.lengths, hold.scale)])
-            self.crease_owner = self.m + owner
-            self.crease_weight = weight
-        else:
-            self.crease_owner = np.zeros(0, dtype=np.int64)
-            self.crease_weight = np.zeros(0)
+        owner, self.crease_weight = hold.edge_rows()
+        self.crease_owner = self.m + owner  # the hold rows follow the length rows in the conditions
         self._edge_unit = np.kron(np.array([[1.0, -1.0], [-1.0, 1.0]]), np.eye(3))
 
     def matrix(self, x, tension, bending_weight=1.0, diagonal=0.0):
+        """(3n, 3n) CSC at positions x (n, 3) for one weight per condition, ``tension`` (count,)."""
         edge_blocks = (tension[:self.m] / self.rest)[:, None, None] * self._edge_unit
         angle, g = hinge_angle_gradient(x, self.bend_hinges)
         bend = g[:, :, None] * g[:, None, :] + angle[:, None, None] * hinge_angle_hessian(x, self.bend_hinges)

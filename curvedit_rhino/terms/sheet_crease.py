@@ -66,6 +66,18 @@ class SheetCreaseHold:
         return np.array([(np.sum(w * (a - t)) / np.sum(w)) * s
                          for a, t, w, s in zip(angles, self.targets, self.lengths, self.scale)])
 
+    def edge_rows(self):
+        """(owner, weight), each (k,) over all crease edges in order: the row each edge's angle enters and
+        its factor there (every residual is a sum of ``weight * angle`` over its edges, less a constant)."""
+        if not self.crease_hinges:
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
+        if self.per_segment:
+            return np.arange(sum(len(h) for h in self.crease_hinges)), self.sign * np.concatenate(self.lengths)
+        # Mean: each edge weighted by w / sum(w) times the crease's scale.
+        owner = np.concatenate([np.full(len(h), k) for k, h in enumerate(self.crease_hinges)])
+        weight = np.concatenate([self.sign * w / np.sum(w) * s for w, s in zip(self.lengths, self.scale)])
+        return owner, weight
+
     def jacobian(self, x):
         """(count, 3n) CSR."""
         import scipy.sparse
@@ -73,12 +85,10 @@ class SheetCreaseHold:
         if not self.crease_hinges:
             return scipy.sparse.csr_matrix((0, 3 * len(x)))
         all_h = np.concatenate(self.crease_hinges)
+        owner, weight = self.edge_rows()
+        per_edge = hinge_jacobian(x, self.hinges[all_h], weight)
         if self.per_segment:
-            return hinge_jacobian(x, self.hinges[all_h], self.sign * np.concatenate(self.lengths))
-        # Mean: each edge's row weighted by w / sum(w) times the crease's scale, summed per crease.
-        factor = np.concatenate([self.sign * w / np.sum(w) * s for w, s in zip(self.lengths, self.scale)])
-        per_edge = hinge_jacobian(x, self.hinges[all_h], factor)
-        owner = np.concatenate([np.full(len(h), k) for k, h in enumerate(self.crease_hinges)])
+            return per_edge
         summing = scipy.sparse.csr_matrix((np.ones(len(owner)), (owner, np.arange(len(owner)))),
                                           shape=(self.count, len(owner)))
         return (summing @ per_edge).tocsr()
