@@ -621,8 +621,10 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
 
 
 #: The thick sheet's ladders tried in turn until one converges (measured on the test drawings,
-#: docs/sheet_method.md): the stiffness raised after at most 4 Gauss-Newton steps, then after 8.
-ATTEMPTS = ({"thick_steps": 4}, {"thick_steps": 8})
+#: docs/sheet_method.md): the stiffness raised after at most 8 Gauss-Newton steps, then after 4.
+#: The 8-step ladder first: where both converge it reaches the lower bending (on 6 of 8 drawings at
+#: 1,000 triangles, by 1 to 5 %; at 1,500 by 1 to 25 %).
+ATTEMPTS = ({"thick_steps": 8}, {"thick_steps": 4})
 
 
 def solve_sheet(sheet, *, attempts=ATTEMPTS, max_seconds=60.0, **options):
