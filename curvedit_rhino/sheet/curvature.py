@@ -90,9 +90,9 @@ class BlockPattern:
 class SheetCurvature:
     """Second derivatives of a sheet's bending and conditions, assembled into one fixed sparse pattern.
 
-    ``matrix(x, tension, bending_weight, diagonal)`` is
-    ``bending_weight * (sum_h w_h (g_h g_h^T + theta_h hess theta_h)) + sum_i tension_i hess c_i + diag``:
-    the Hessian of ``bending_weight * E / 2 + tension . c`` for the raw conditions ``c`` of
+    ``matrix(x, tension, diagonal)`` is
+    ``sum_h w_h (g_h g_h^T + theta_h hess theta_h) + sum_i tension_i hess c_i + diag``:
+    the Hessian of ``E / 2 + tension . c`` for the raw conditions ``c`` of
     :class:`curvedit_rhino.sheet.solve.SheetConditions` (the lengths' Hessians are constant, the crease
     rows' are their hinges' dihedral Hessians; joins and pins are linear).
     """
@@ -115,12 +115,12 @@ class SheetCurvature:
         self.crease_owner = self.m + owner  # the hold rows follow the length rows in the conditions
         self._edge_unit = np.kron(np.array([[1.0, -1.0], [-1.0, 1.0]]), np.eye(3))
 
-    def matrix(self, x, tension, bending_weight=1.0, diagonal=0.0):
+    def matrix(self, x, tension, diagonal=0.0):
         """(3n, 3n) CSC at positions x (n, 3) for one weight per condition, ``tension`` (count,)."""
         edge_blocks = (tension[:self.m] / self.rest)[:, None, None] * self._edge_unit
         angle, g = hinge_angle_gradient(x, self.bend_hinges)
         bend = g[:, :, None] * g[:, None, :] + angle[:, None, None] * hinge_angle_hessian(x, self.bend_hinges)
-        bend_blocks = (bending_weight * self.bend_weight)[:, None, None] * bend
+        bend_blocks = self.bend_weight[:, None, None] * bend
         if len(self.crease_hinges):
             factor = tension[self.crease_owner] * self.crease_weight
             crease_blocks = factor[:, None, None] * hinge_angle_hessian(x, self.crease_hinges)

@@ -88,7 +88,7 @@ class SheetSolve:
     stationarity : float
         The Lagrangian's gradient against the bending's own (largest components) at the last step.
     gradient_start, gradient_end : float
-        Largest component of the projected bending gradient at the start and at the end of the last step.
+        Largest component of the Lagrangian's gradient at the first and at the last SQP step.
     stages : int
         Continuation steps.
     reached : float
@@ -316,6 +316,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     stats = {"iterations": 0, "factor_seconds": 0.0}
     warnings = []
     kkt_scale = {}
+    progress = {"stationarity": np.nan}  # the last SQP step's Lagrangian gradient against the bending's
     mean_edge = float(sheet.edges_restlength.mean())
 
     def dimensionless(r):
@@ -329,11 +330,14 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         Jc = conditions.jacobian(x)
         Jb = bending.jacobian(x) if len(bending.hinges) else None
         if with_bending and Jb is not None:
+            if multipliers is not None:
+                # The Lagrangian's Hessian replaces Jb^T Jb: only its diagonal's mean (the scale) is needed.
+                scale = float(np.asarray(Jb.multiply(Jb).sum(axis=0)).mean()) or 1.0
+                kkt_scale["H"] = scale
+                return _lagrangian_factor(x, Jc, scale, multipliers), Jc, Jb
             H = (Jb.T @ Jb).tocsr()
             scale = float(H.diagonal().mean()) or 1.0
             kkt_scale["H"] = scale
-            if multipliers is not None:
-                return _lagrangian_factor(x, Jc, Jb, scale, multipliers) + (Jc, Jb)
             M = H + (lam * damping * scale) * scipy.sparse.identity(3 * len(x), format="csr")
         else:
             # The minimum-norm step (or no bending hinges: every interior edge a crease).
@@ -351,13 +355,13 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     hessian = SheetCurvature(sheet, conditions, bending) if sqp_hessian == "exact" else None
     sqp_shift = [0.0]
 
-    def _lagrangian_factor(x, Jc, Jb, scale, multipliers):
-        """(kkt,): the KKT factor with the Lagrangian's Hessian, shifted until its inertia is right."""
+    def _lagrangian_factor(x, Jc, scale, multipliers):
+        """The KKT factor with the Lagrangian's Hessian, shifted until its inertia is right (or None)."""
         shift = sqp_shift[0]
         tic = time.perf_counter()
         kkt = None
         for _ in range(24):
-            M = hessian.matrix(x, multipliers, 1.0, (lam + shift) * scale)
+            M = hessian.matrix(x, multipliers, diagonal=(lam + shift) * scale)
             stats["iterations"] += 1
             try:
                 kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=factorizer)
@@ -369,7 +373,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             shift = max(1e-4, 10.0 * shift)
         sqp_shift[0] = shift / 10.0 if shift > 1e-4 else 0.0
         stats["factor_seconds"] += time.perf_counter() - tic
-        return (kkt,)
+        return kkt
 
     def _norm(r):
         return float(np.linalg.norm(conditions.scaled(r)))
@@ -482,7 +486,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             # Stationary: the Lagrangian's gradient small against the bending's own gradient.
             # (Or against one hinge's gradient scale where the bending all but vanishes: a rigid fold.)
             g_floor = rtol * max(float(np.abs(g).max()), 1e-6 * np.sqrt(float(kkt_scale.get("H", 1.0))))
-            kkt_scale["stationarity"] = g_now * rtol / g_floor
+            progress["stationarity"] = g_now * rtol / g_floor
             if trace is not None:
                 trace("sqp", {"bending": energy, "gradient": g_now, "floor": g_floor, "strain": monitor.last,
                               "g": float(np.abs(g).max()), "predicted": float(g @ dx), "step": float(np.abs(dx).max())})
@@ -500,7 +504,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                     # conditions' tangent space directly (least-squares multipliers, no residual in the
                     # right-hand side to amplify), with one more factor.
                     g_now = projected_gradient(x, g)
-                    kkt_scale["stationarity"] = g_now * rtol / g_floor
+                    progress["stationarity"] = g_now * rtol / g_floor
                     converged = g_now <= 10.0 * g_floor
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
@@ -598,7 +602,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         reason = STALLED if final_reason is None else final_reason
     r = conditions.residual(x)
     reached = done if reason == CONVERGED or feasible(r) else 0.0
-    stationarity = kkt_scale.get("stationarity", np.nan)
+    stationarity = progress["stationarity"]
     if reason == CONVERGED:
         message = (f"converged: max strain {monitor.last:.3g} (tolerance {tol_strain:g}), "
                    f"bending {bending.energy(x):.4g}, "
