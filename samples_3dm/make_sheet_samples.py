@@ -64,7 +64,9 @@ def write(name, drawing):
 
 
 SAMPLES = {
+    "sheet_annulus_1crease": lambda: sd.annulus(1),
     "sheet_annulus_2creases": lambda: sd.annulus(2),
+    "sheet_bean": sd.bean,
     "sheet_fan": sd.fan,
     "sheet_ellipse": sd.ellipse,
     "sheet_strip": sd.strip,
@@ -72,5 +74,9 @@ SAMPLES = {
 }
 
 if __name__ == "__main__":
-    for name, make in SAMPLES.items():
-        print(write(name, make()))
+    # Names on the command line write only those samples (the others' ids and bytes stay as they are).
+    unknown = sorted(set(sys.argv[1:]) - set(SAMPLES))
+    if unknown:
+        raise SystemExit(f"unknown sample {unknown[0]}: one of {', '.join(SAMPLES)}")
+    for name in sys.argv[1:] or SAMPLES:
+        print(write(name, SAMPLES[name]()))

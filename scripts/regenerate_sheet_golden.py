@@ -1,6 +1,8 @@
 """Regenerate tests/golden_sheet/*.json from the sheet model's sample drawings.
 
-    python scripts/regenerate_sheet_golden.py
+    python scripts/regenerate_sheet_golden.py [SAMPLE ...]
+
+With sample names (``sheet_bean``), only their golden files are written.
 
 Run only on purpose, and say in the commit why the answers changed.
 """
@@ -16,7 +18,10 @@ from sheet_golden_case import GOLDEN, fold_sheet_sample, sheet_samples  # noqa: 
 
 def main():
     GOLDEN.mkdir(exist_ok=True)
+    only = set(sys.argv[1:])
     for path in sheet_samples():
+        if only and path.stem not in only:
+            continue
         record = fold_sheet_sample(path)
         (GOLDEN / f"{path.stem}.json").write_text(json.dumps(record, indent=1) + "\n")
         means = ", ".join(f"{c[1]:.6g}" for c in record["crease_angles"])
