@@ -48,15 +48,33 @@ def sample_at(result, points_2d):
     return out
 
 
-def form_distance(coarse, fine):
-    """(largest, rms) distance between two folded forms at the coarse mesh's flat vertices, after a best rigid fit."""
+def form_distance(coarse, fine, turns=False):
+    """(largest, rms) distance between two folded forms at the coarse mesh's flat vertices, after a best rigid fit.
+
+    ``turns``: the drawing is symmetric under turns about its centre (an annulus), so which way its saddle
+    faces is the start's choice; the fine form is then read at the coarse points turned by the angle
+    (every 2 degrees, then every 0.1 degree near the best) that brings the two closest.
+    """
     from curvedit_rhino.anchor import align_rigidly
 
     points = coarse.sheet.vertices_xyz[:, :2]
-    on_fine = sample_at(fine, points)
-    ok = np.all(np.isfinite(on_fine), axis=1)
-    moved = align_rigidly(coarse.local[ok], on_fine[ok])
-    gap = np.linalg.norm(moved - on_fine[ok], axis=1)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+
+    def gap_at(degrees):
+        t = np.radians(degrees)
+        turned = centre + (points - centre) @ np.array([[np.cos(t), np.sin(t)], [-np.sin(t), np.cos(t)]])
+        on_fine = sample_at(fine, turned)
+        ok = np.all(np.isfinite(on_fine), axis=1)
+        moved = align_rigidly(coarse.local[ok], on_fine[ok])
+        return np.linalg.norm(moved - on_fine[ok], axis=1)
+
+    if turns:
+        coarse_grid = np.arange(0.0, 360.0, 2.0)
+        best = coarse_grid[int(np.argmin([np.sqrt(np.mean(gap_at(a) ** 2)) for a in coarse_grid]))]
+        fine_grid = best + np.arange(-2.0, 2.05, 0.1)
+        gap = min((gap_at(a) for a in fine_grid), key=lambda g: np.sqrt(np.mean(g ** 2)))
+    else:
+        gap = gap_at(0.0)
     return float(gap.max()), float(np.sqrt(np.mean(gap**2)))
 
 
@@ -95,40 +113,110 @@ def section_cases(lines):
     return results
 
 
-def section_refinement(lines, quick):
-    counts = [150, 600, 2400] if quick else [150, 600, 2400, 9600]
-    runs = [fold(sd.strip(), c, max_seconds=400) for c in counts]
+def concentration(result, share=0.02):
+    """Fraction of the bending energy in the ``share`` of bending hinges that carry the most."""
+    sheet = result.sheet
+    bends = sheet.hinge_bends
+    energy = sheet.hinge_weight[bends] * sheet.fold_angles(result.local)[bends] ** 2
+    top = np.sort(energy)[::-1][:max(1, int(round(share * len(energy))))]
+    return float(top.sum() / max(energy.sum(), 1e-300))
+
+
+def section_refinement(lines, quick, title, drawing, counts, picture=None, turns=False):
+    runs = [fold(drawing, c, max_seconds=400) for c in counts]
     h = [float(r.sheet.edges_restlength.mean()) for r in runs]
     bend = [r.max_bend for r in runs]
     energy = [r.bending_energy for r in runs]
-    gaps = [form_distance(a, b) for a, b in zip(runs[:-1], runs[1:])]
-    lines += ["## (b, c) Smoothness and mesh convergence (fig10-style strip, 60 degrees)", "",
-              ("The form's distance to the next finer mesh: the coarse form's vertices against the fine form at the "
-               "same flat points (barycentric interpolation in its triangles), after a best rigid fit "
-               "(`curvedit_rhino.anchor.align_rigidly`)."), "",
-              ("| triangles | mean edge h | converged | max non-crease dihedral (deg) | bending energy | "
-               "distance to next, max / rms | seconds |"), "| --- | --- | --- | --- | --- | --- | --- |"]
+    gaps = [form_distance(a, b, turns=turns) for a, b in zip(runs[:-1], runs[1:])]
+    lines += [f"### {title}", "",
+              ("| triangles | mean edge h | converged | max non-crease dihedral (deg) | "
+               "non-crease hinges above 10 deg | bending energy | share of it in the top 2% of hinges | "
+               "distance to next, max / rms | seconds |"),
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for k, r in enumerate(runs):
         gap = f"{gaps[k][0]:.3g} / {gaps[k][1]:.3g}" if k < len(gaps) else ""
-        lines.append(f"| {len(r.faces_vertices)} | {h[k]:.4f} | {r.converged} | {bend[k]:.4g} | {energy[k]:.6g} | "
-                     f"{gap} | {r.seconds:.2f} |")
+        above = int(np.count_nonzero(np.degrees(np.abs(r.sheet.fold_angles(r.local)[r.sheet.hinge_bends])) > 10.0))
+        lines.append(f"| {len(r.faces_vertices)} | {h[k]:.4f} | {r.converged} | {bend[k]:.4g} | {above} | "
+                     f"{energy[k]:.6g} | {concentration(r):.2f} | {gap} | {r.seconds:.2f} |")
     # Orders over the converged meshes only: a stalled solve's form is not the drawing's answer.
     ok = [k for k, r in enumerate(runs) if r.converged]
     pairs = [k for k in range(len(gaps)) if k in ok and k + 1 in ok]
     h_ok, bend, energy = [h[k] for k in ok], [bend[k] for k in ok], [energy[k] for k in ok]
     de = np.abs(np.diff(energy))
     o_bend, o_energy = order(bend, h_ok), order(de, h_ok[1:])
+    o_trend = order(energy, h_ok)
     o_max, o_rms = order([gaps[k][0] for k in pairs], [h[k] for k in pairs]), \
         order([gaps[k][1] for k in pairs], [h[k] for k in pairs])
     skipped = [str(len(runs[k].faces_vertices)) for k in range(len(runs)) if k not in ok]
     if skipped:
         lines += ["", f"Not converged, left out of the orders: {', '.join(skipped)} triangles."]
+    rising = len(energy) > 2 and bool(np.all(np.diff(energy) > 0))
+    if rising:
+        # Two growths told apart by their misfit: a power of h, or a logarithm (a cone-like point's energy).
+        slope, offset = np.polyfit(np.log(1.0 / np.asarray(h_ok)), energy, 1)
+        log_misfit = float(np.max(np.abs(offset + slope * np.log(1.0 / np.asarray(h_ok)) - energy) / energy))
+        p_fit = np.polyfit(np.log(h_ok), np.log(energy), 1)
+        power_misfit = float(np.max(np.abs(np.exp(np.polyval(p_fit, np.log(h_ok))) - energy) / energy))
+        verdict = (f"The bending energy rises on every refinement: it does not converge. Fitted, energy = "
+                   f"{offset:.3g} + {slope:.3g} ln(1/h) (largest misfit {100 * log_misfit:.1f}%) or "
+                   f"~ h^{o_trend:.2f} (largest misfit {100 * power_misfit:.1f}%).")
+    else:
+        verdict = ("The bending energy converges." if o_energy > 0.5 else
+                   "The bending energy's differences do not shrink measurably.")
     lines += ["", (f"Orders in h (least squares over the converged meshes): largest non-crease dihedral "
                    f"{o_bend:.2f} (1 = it "
                    f"shrinks in proportion to the edge length); the energy's successive differences {o_energy:.2f}; "
                    f"the form's distance to the next mesh {o_max:.2f} (largest) and {o_rms:.2f} (rms). "
-                   + ("The form converges." if o_rms > 0.5 else "The form does not converge measurably.")), ""]
-    print("refinement done", flush=True)
+                   + ("The form converges. " if o_rms > 0.5 else "The form does not converge measurably. ")
+                   + verdict), ""]
+    if picture:
+        ends = [k for k in (ok[0], ok[-1])] if ok else []
+        bending_picture(DOCS / picture, [runs[k] for k in ends], title)
+        lines += [f"![{title}: where it bends]({picture})", ""]
+    print("refinement done", title, flush=True)
+
+
+def bending_picture(path, runs, title):
+    """The flat sheet's non-crease edges coloured by their folded dihedral, one panel per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    fig, axes = plt.subplots(1, len(runs), figsize=(6.5 * len(runs), 6), squeeze=False)
+    for ax, r in zip(axes[0], runs):
+        sheet = r.sheet
+        angle = np.degrees(np.abs(sheet.fold_angles(r.local)))
+        flat = sheet.vertices_xyz[:, :2]
+        segments = flat[sheet.edges_vertices[sheet.hinge_edge]]
+        bends = sheet.hinge_bends
+        lines = LineCollection(segments[bends], array=angle[bends], cmap="magma_r", linewidths=0.9)
+        lines.set_clim(0.0, 15.0)
+        ax.add_collection(lines)
+        ax.add_collection(LineCollection(segments[~bends], colors="tab:blue", linewidths=1.8))
+        ax.set_aspect("equal")
+        ax.autoscale()
+        ax.set_axis_off()
+        ax.set_title(f"{len(r.faces_vertices)} triangles, bending {r.bending_energy:.3g}")
+    fig.colorbar(lines, ax=axes[0].tolist(), label="dihedral at a non-crease edge (deg; creases blue)", shrink=0.8)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def section_smoothness(lines, quick):
+    lines += ["## (b, c) Smoothness and mesh convergence", "",
+              ("The form's distance to the next finer mesh: the coarse form's vertices against the fine form at the "
+               "same flat points (barycentric interpolation in its triangles), after a best rigid fit "
+               "(`curvedit_rhino.anchor.align_rigidly`). The annulus is the same drawing turned about its "
+               "centre, so which way its saddle faces is the start's choice: its fine form is read at the "
+               "coarse points turned by the angle that brings the two closest."), ""]
+    section_refinement(lines, quick, "fig10-style strip, 60 degrees", sd.strip(),
+                       [150, 600, 2400] if quick else [150, 600, 2400, 9600])
+    section_refinement(lines, quick, "annulus, 1 crease, 40 degrees", sd.annulus(1),
+                       [600, 1200, 2400] if quick else [600, 1200, 2400, 4800],
+                       picture="sheet_annulus_bending.png", turns=True)
 
 
 def lean_from(directions, reference):
@@ -317,7 +405,7 @@ def main(quick=False):
              ("Written by `scripts/sheet_study.py` (do not edit by hand). Every solve with "
               "`threadpoolctl.threadpool_limits(1)` (the default `blas_threads=1`) unless (e) says otherwise."), ""]
     results = section_cases(lines)
-    section_refinement(lines, quick)
+    section_smoothness(lines, quick)
     section_grid(lines, results)
     section_scaling(lines, quick)
     section_annuli(lines, quick)
