@@ -75,3 +75,17 @@ def test_sheet_refuses_a_missing_outline_in_one_line(tmp_path, samples):
     code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
                               "--defaults")
     assert code == 2 and stderr.count("\n") == 1 and "--outline" in stderr
+
+
+def test_a_crease_around_a_disk_is_refused_per_segment_and_flagged_on_the_mean(tmp_path, samples):
+    # The annulus sample without its hole: the crease alone bounds a disk.
+    disk = ("--model", "sheet", "--outline", "outline", "--crease", "crease.1", "--triangles", "300", "--defaults")
+    code, _, stderr = run_cli("fold", samples / "sheet_annulus_1crease.3dm", "-o", tmp_path / "a.3dm", *disk,
+                              "--per-segment")
+    assert code == 2 and stderr.count("\n") == 1 and "crease 1: closes around a region with no hole" in stderr
+    assert not (tmp_path / "a.3dm").exists()
+    code, _, stderr = run_cli("fold", samples / "sheet_annulus_1crease.3dm", "-o", tmp_path / "b.3dm", *disk)
+    assert code == 0, stderr
+    assert "warning: crease 1 closes around a region with no hole" in stderr
+    _, objects = written(tmp_path / "b.3dm")
+    assert any("no hole" in (o.Attributes.GetUserString("curvedit.warnings") or "") for o in objects)

@@ -250,3 +250,41 @@ def test_superlu_and_qdldl_give_the_same_fold():
     assert all(f.converged for f in forms), [f.message for f in forms]
     assert abs(forms[0].bending_energy - forms[1].bending_energy) <= 1e-6 * forms[0].bending_energy
     assert np.abs(forms[0].folded - forms[1].folded).max() <= 1e-4
+
+
+def disk(drawing):
+    """The drawing without its hole: its innermost closed crease then bounds a disk alone."""
+    return dict(drawing, holes=[])
+
+
+def test_creases_that_alone_bound_a_disk_are_found():
+    from curvedit_rhino.sheet import build_flat_mesh, build_sheet, fit_drawing_plane
+    from curvedit_rhino.sheet.triangulate import _as_polylines
+
+    def sheet_of(d):
+        outlines, holes, creases = (_as_polylines(d[k], k) for k in ("outlines", "holes", "creases"))
+        plane, tol = fit_drawing_plane(outlines, holes, creases, None)
+        mesh = build_flat_mesh(outlines, holes, creases, plane, tol, triangles=300)
+        return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, d["angles"],
+                           crease_closed=mesh.crease_closed)
+
+    assert sheet_of(sd.annulus(1)).disk_creases() == []
+    assert sheet_of(disk(sd.annulus(1))).disk_creases() == [0]
+    # Two circles and no hole: only the inner one bounds a disk; the band between them is an annulus.
+    assert sheet_of(disk(sd.annulus(2))).disk_creases() == [0]
+    assert sheet_of(sd.fan()).disk_creases() == []
+
+
+def test_a_crease_around_a_disk_cannot_hold_one_angle_at_every_edge():
+    with pytest.raises(InputError, match=r"crease 1: closes around a region with no hole.*cannot hold 40 degrees"):
+        fold(disk(sd.annulus(1)), 300, per_segment=True)
+
+
+def test_a_crease_around_a_disk_that_never_folds_flat_is_flagged():
+    # A smooth sheet folds flat where the disk's rulings touch the crease; the mesh can fold it at an
+    # angle everywhere by bending at its own scale, and the result must say so.
+    result = fold(disk(sd.annulus(1)), 600)
+    assert result.converged and result.angle_min[0] > 1.0
+    assert any(w.startswith("crease 1 closes around a region with no hole") for w in result.warnings)
+    with_hole = fold(sd.annulus(1), 600)
+    assert not any("no hole" in w for w in with_hole.warnings)

@@ -88,6 +88,42 @@ class Sheet:
         """Hinge indices of crease k's edges, in order."""
         return self.edge_hinge[self.crease_edges[k]]
 
+    def face_regions(self):
+        """(f,) int: the region of every face, the sheet cut along its creases (and only there)."""
+        import scipy.sparse
+        import scipy.sparse.csgraph
+
+        a, b = self.edges_faces[:, 0], self.edges_faces[:, 1]
+        across = (a >= 0) & (b >= 0) & (self.edges_crease < 0)
+        count = len(self.faces_vertices)
+        graph = scipy.sparse.coo_matrix((np.ones(int(across.sum())), (a[across], b[across])), shape=(count, count))
+        return scipy.sparse.csgraph.connected_components(graph, directed=False)[1]
+
+    def disk_creases(self):
+        """Creases that alone bound a region with no hole in it (nor the outline, nor another crease).
+
+        Such a region's rulings run from the crease back to the crease, and where the outermost of
+        them touch it the crease's tangent is a ruling: there a smooth sheet must fold flat (its
+        normal curvature along the crease vanishes). With a hole inside, rulings can end on the hole.
+
+        Returns
+        -------
+        list of int
+            Crease indices (0-based), in order.
+        """
+        region = self.face_regions()
+        border = -2
+        label = np.where(self.edges_assignment == "B", border, self.edges_crease)
+        bounding = label != -1
+        faces = self.edges_faces[bounding]
+        labels = np.repeat(label[bounding], 2)
+        sides = faces.reshape(-1) >= 0
+        # Each region with the distinct things that bound it: the border, or a crease's index.
+        pairs = np.unique(np.column_stack([region[faces.reshape(-1)[sides]], labels[sides]]), axis=0)
+        kinds = np.bincount(pairs[:, 0], minlength=region.max() + 1 if len(region) else 0)
+        alone = pairs[(kinds[pairs[:, 0]] == 1) & (pairs[:, 1] >= 0)]
+        return sorted(int(k) for k in np.unique(alone[:, 1]))
+
 
 def _valley_sign():
     """+1 or -1: the sign that makes :func:`dihedral` of a right/left-winged hinge positive for a valley."""
