@@ -252,6 +252,28 @@ def test_superlu_and_qdldl_give_the_same_fold():
     assert np.abs(forms[0].folded - forms[1].folded).max() <= 1e-4
 
 
+def test_kept_symbolic_analysis_gives_the_same_fold_and_refuses_another_pattern():
+    """QDLDL's ordering kept across the thick sheet's steps: the same form to the last bit; and a KKT
+    matrix of another pattern is factored afresh, not by the kept analysis."""
+    pytest.importorskip("qdldl")
+    import scipy.sparse
+
+    from curvedit_rhino.sheet.solve import KKT
+
+    forms = [fold(sd.annulus(1), 300, max_seconds=30, reuse_analysis=r) for r in (False, True)]
+    assert all(f.converged for f in forms)
+    assert np.array_equal(forms[0].folded, forms[1].folded)
+    rng = np.random.default_rng(3)
+    kept = {}
+    for density in (0.05, 0.2):  # two patterns in turn, through one kept analysis
+        J = scipy.sparse.random(8, 20, density=density, random_state=rng, format="csr")
+        M = scipy.sparse.identity(20, format="csr") * 2.0
+        kkt = KKT(M, J, 1e-3, factorizer="qdldl", reuse=kept)
+        g, c = rng.standard_normal(20), rng.standard_normal(8)
+        dx, y = kkt.solve(g, c)
+        assert np.abs(M @ dx + J.T @ y + g).max() < 1e-10 and np.abs(J @ dx - 1e-3 * y + c).max() < 1e-10
+
+
 def disk(drawing):
     """The drawing without its hole: its innermost closed crease then bounds a disk alone."""
     return dict(drawing, holes=[])

@@ -205,7 +205,7 @@ class KKT:
     SuperLU in symmetric mode (2 to 2.5 times slower, docs/sheet_method.md).
     """
 
-    def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A", factorizer="auto"):
+    def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A", factorizer="auto", reuse=None):
         import scipy.sparse
 
         self.nx = M.shape[0]
@@ -216,7 +216,18 @@ class KKT:
         self.rows = J.shape[0]
         self.K = K
         if qdldl is not None:
-            solver = qdldl.Solver(K)  # RuntimeError at a zero pivot
+            solver = None
+            if reuse is not None and reuse.get("solver") is not None and \
+                    np.array_equal(reuse["indptr"], K.indptr) and np.array_equal(reuse["indices"], K.indices):
+                # The same pattern as the last factor's: its ordering and symbolic analysis are kept, and
+                # only the numbers are factored again (that factor is then no longer the last KKT's).
+                solver = reuse["solver"]
+                reuse["solver"] = None  # a failed update must not be reused
+                solver.update(K)  # RuntimeError at a zero pivot
+            if solver is None:
+                solver = qdldl.Solver(K)  # RuntimeError at a zero pivot
+            if reuse is not None:
+                reuse.update(solver=solver, indptr=K.indptr.copy(), indices=K.indices.copy())
             self._solve = solver.solve
             self._pivots = lambda: solver.factors()[1]
         else:
@@ -261,7 +272,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 tol_strain=1e-9, max_seconds=60.0, max_iterations=2000,
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
-                mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact"):
+                mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact",
+                reuse_analysis=True):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -509,6 +521,10 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
 
+    # The thick sheet's KKT matrices share one pattern: QDLDL's ordering and symbolic analysis are kept
+    # across its steps (each step's factor is used by that step alone).
+    thick_factor = {} if reuse_analysis else None
+
     def penalised(x, mu):
         r = conditions.scaled(conditions.residual(x))
         return bending.energy(x) + mu * float(r @ r), r
@@ -529,7 +545,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
             tic = time.perf_counter()
             try:
-                dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer).solve(g, r_scaled)
+                dx, _ = KKT(M, Js, 1.0 / mu, ordering=ordering, factorizer=factorizer,
+                            reuse=thick_factor).solve(g, r_scaled)
             except RuntimeError:
                 return x, None
             stats["factor_seconds"] += time.perf_counter() - tic
