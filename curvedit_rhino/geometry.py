@@ -551,6 +551,60 @@ def dihedral(a, d, b, c, gradient=True):
     return angle, (ga, gb, gc, gd)
 
 
+def cross_columns(u, v):
+    """Cross products of (3, n) arrays, one coordinate a row: contiguous rows, no strided columns."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    np.multiply(u[1], v[2], out=out[0])
+    out[0] -= u[2] * v[1]
+    np.multiply(u[2], v[0], out=out[1])
+    out[1] -= u[0] * v[2]
+    np.multiply(u[0], v[1], out=out[2])
+    out[2] -= u[1] * v[0]
+    return out
+
+
+def dot_columns(u, v):
+    """Dot products of (3, n) arrays, (n,): the three products summed in the order of :func:`dihedral`'s."""
+    out = u[0] * v[0]
+    out += u[1] * v[1]
+    out += u[2] * v[2]
+    return out
+
+
+def dihedral_columns(a, d, b, c, gradient=True):
+    """:func:`dihedral` for points given one coordinate a row, (3, n) each.
+
+    The same formulas as :func:`dihedral`, in the layout of the Newton
+    solver's hot loop: every operation reads and writes contiguous rows
+    (a third of the memory passes of strided (n, 3) columns), and the
+    gradients come out as (3, n), the layout of the solver's slot tables.
+
+    Returns
+    -------
+    angle : (n,) float
+    gradients : tuple of four (3, n) float, or None
+        d angle / d a, d b, d c, d d.
+    """
+    e = d - a
+    length = np.sqrt(dot_columns(e, e))
+    unit = np.divide(e, length, out=e)
+    n1 = cross_columns(a - b, d - b)
+    n2 = cross_columns(d - c, a - c)
+    angle = np.arctan2(dot_columns(cross_columns(n1, n2), unit), dot_columns(n1, n2))
+    if not gradient:
+        return angle, None
+    n1 /= dot_columns(n1, n1)  # w1
+    n2 /= dot_columns(n2, n2)  # w2
+    w1, w2 = n1, n2
+    gb = -length * w1
+    gc = -length * w2
+    ga = dot_columns(d - b, unit) * w1
+    ga += dot_columns(d - c, unit) * w2
+    gd = dot_columns(b - a, unit) * w1
+    gd += dot_columns(c - a, unit) * w2
+    return angle, (ga, gb, gc, gd)
+
+
 def drawing_axes(normal):
     """The drawing's own in-plane axes (u, v) for the plane of ``normal``, with u x v = normal.
 

@@ -99,6 +99,7 @@ class Conditions:
                                              [self.row_cell] * 4).astype(np.int32)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
         self._layout()
+        self._all_conditions = None  # every group's conditions, one array (for times), made when first asked
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
@@ -111,11 +112,12 @@ class Conditions:
 
     def residual(self, x):
         """Residuals: the banded conditions, then the held crease angles (if any)."""
-        r = np.empty(self.count)
-        r[self.row_len] = self.lengths.residual(x)
-        r[self.row_cell] = self.panels.residual(x)
+        xt = _columns(x)
+        r = np.empty(self.count + (self.hold.count if self.hold is not None else 0))
+        r[self.row_len] = self.lengths.residual_columns(xt)
+        r[self.row_cell] = self.panels.residual_columns(xt)
         if self.hold is not None:
-            r = np.concatenate([r, self.hold.residual(x)])
+            r[self.count:] = self.hold.residual_columns(xt)
         return r
 
     def hold_gradients(self, x):
@@ -129,8 +131,10 @@ class Conditions:
     def times(self, G, field):
         """J_band times a displacement field (n, 3): (conditions,) float."""
         dots = [np.einsum("ikn,in->kn", g, field[group.vertices].T) for group, g in zip(self.groups, G)]
-        return np.bincount(np.concatenate([group.conditions.ravel() for group in self.groups]),
-                           weights=np.concatenate([d.ravel() for d in dots]), minlength=self.count + 1)[:self.count]
+        if self._all_conditions is None:
+            self._all_conditions = np.concatenate([group.conditions.ravel() for group in self.groups])
+        return np.bincount(self._all_conditions, weights=np.concatenate([d.ravel() for d in dots]),
+                           minlength=self.count + 1)[:self.count]
 
     def _layout(self):
         """The slots grouped by particle, and where the products of their gradients go in J J^T's band.
@@ -225,20 +229,21 @@ class Conditions:
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
-        # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place.
-        spring = self.lengths.vectors(x) / self.rest[:, None]
-        a, b, c, d = self.panels._points(x)
-        _, hinge = dihedral(a, d, b, c, gradient=True)
-        del a, b, c, d
-        n_len, n_cell = len(spring), len(self.cells)
+        # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place,
+        # computed one coordinate a row (the layout of G: no transposes).
+        xt = _columns(x)
+        spring = self.lengths.vectors_columns(xt)
+        spring /= self.rest
+        hinge = self.panels.gradient_columns(xt)
+        del xt
+        n_len, n_cell = spring.shape[1], len(self.cells)
         G = np.empty((3, 2 * n_len + 4 * n_cell + 1))
-        np.negative(spring.T, out=G[:, :n_len])
-        G[:, n_len:2 * n_len] = spring.T
+        np.negative(spring, out=G[:, :n_len])
+        G[:, n_len:2 * n_len] = spring
         del spring
-        scale = self.cell_scale[:, None]
         for k, g in enumerate(hinge):
-            np.multiply(g, scale, out=g)
-            G[:, 2 * n_len + k * n_cell:2 * n_len + (k + 1) * n_cell] = g.T
+            G[:, 2 * n_len + k * n_cell:2 * n_len + (k + 1) * n_cell] = g
+        del hinge
         G[:, -1] = 0.0
         if self.slot_free is not None:
             G[:, :-1][:, ~self.slot_free] = 0.0
@@ -271,10 +276,11 @@ class Conditions:
     def transpose_times(self, G, y):
         """J^T y as (particles, 3)."""
         y = np.append(y[:self.count], 0.0)
-        out = np.zeros((self.n_points, 3))
+        # Summed one coordinate a row, (3, particles), then turned once.
+        out = np.zeros((3, self.n_points))
         for group, g in zip(self.groups, G):
-            out[group.vertices] = np.einsum("ikn,kn->ni", g, y[group.conditions])
-        return out
+            out[:, group.vertices] = np.einsum("ikn,kn->in", g, y[group.conditions])
+        return np.ascontiguousarray(out.T)
 
     def jacobian(self, x):
         """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
@@ -284,6 +290,11 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _columns(x):
+    """Positions (n, 3) as (3, n), one coordinate a row, contiguous (the layout of the hot loop's gathers)."""
+    return np.ascontiguousarray(np.asarray(x, dtype=float).T)
 
 
 class _Group:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import creases
-from ..geometry import dihedral
+from ..geometry import dihedral, dihedral_columns
 
 
 class HeldCreaseAngle:
@@ -42,6 +42,12 @@ class HeldCreaseAngle:
         """Mean crease angle per fold, radians, (f,) float."""
         return np.array([s * np.mean(dihedral(*(np.take(x, i, axis=0) for i in (a, d, b, c)), False)[0])
                          for s, (a, d, b, c) in zip(self.sign, self.rows)])
+
+    def residual_columns(self, xt):
+        """:meth:`residual` of positions given as (3, n) (the Newton solver's layout)."""
+        values = np.array([s * np.mean(dihedral_columns(*(np.take(xt, i, axis=1) for i in (a, d, b, c)), False)[0])
+                           for s, (a, d, b, c) in zip(self.sign, self.rows)])
+        return (values - self.targets) * self.scale
 
     def residual(self, x):
         """(mean angle - target) times the crease's segment length, (f,) float."""

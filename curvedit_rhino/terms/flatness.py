@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import cross, dihedral
+from ..geometry import cross, dihedral, dihedral_columns
 
 
 class PanelFlatness:
@@ -47,6 +47,21 @@ class PanelFlatness:
     def residual(self, x):
         a, b, c, d = self._points(x)
         return dihedral(a, d, b, c, gradient=False)[0] * self.scale
+
+    def residual_columns(self, xt):
+        """:meth:`residual` of positions given as (3, n) (the Newton solver's layout)."""
+        a, b, c, d = (np.take(xt, index, axis=1) for index in self._corner)
+        angle = dihedral_columns(a, d, b, c, gradient=False)[0]
+        angle *= self.scale
+        return angle
+
+    def gradient_columns(self, xt):
+        """d residual / d (a, b, c, d) in the order of ``corners``: four (3, cells) float."""
+        a, b, c, d = (np.take(xt, index, axis=1) for index in self._corner)
+        _, hinge = dihedral_columns(a, d, b, c, gradient=True)
+        for g in hinge:
+            g *= self.scale
+        return hinge
 
     def gradient_blocks(self, x):
         """(cells, 12) float: d residual / d (a, b, c, d) of each cell, in the order of ``cells``."""

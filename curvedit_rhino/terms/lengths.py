@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import dot_columns
+
 
 class SpringLengths:
     """Length conditions of springs ``edges_vertices`` with ``edges_restlength``.
@@ -33,6 +35,8 @@ class SpringLengths:
         # (int32 when it holds them: half the memory, and numpy.take is as fast.)
         index = np.int32 if len(self.edges) and self.edges.max() < 2**31 - 1 else np.int64
         self._first, self._second = (np.ascontiguousarray(end, dtype=index) for end in self.edges.reshape(-1, 2).T)
+        # The residual's constants, once: d^2 and 2 d.
+        self._rest_squared, self._twice_rest = self.rest**2, 2.0 * self.rest
 
     def vectors(self, x):
         """(m, 3) float: second end minus first end."""
@@ -67,6 +71,20 @@ class SpringLengths:
         """(m,) float: (D^2 - d^2) / (2 d), a length that vanishes with D - d."""
         e = self.vectors(x)
         return (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
+
+    def vectors_columns(self, xt):
+        """(3, m) float: second end minus first end, of positions given as (3, n) (one coordinate a row)."""
+        e = np.take(xt, self._second, axis=1)
+        e -= np.take(xt, self._first, axis=1)
+        return e
+
+    def residual_columns(self, xt, out=None):
+        """:meth:`residual` of positions given as (3, n) (the Newton solver's layout), into ``out`` if given."""
+        e = self.vectors_columns(xt)
+        squared = dot_columns(e, e)
+        del e
+        squared -= self._rest_squared
+        return np.divide(squared, self._twice_rest, out=out)
 
     def gradient_blocks(self, x):
         """(m, 6) float: d residual / d (first end, second end)."""
