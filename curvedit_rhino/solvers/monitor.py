@@ -15,6 +15,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from ..geometry import dot_columns
 from .result import MILESTONES, SolveResult
 from .stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS
 
@@ -66,6 +67,8 @@ class Monitor:
         #: levels do not count for ``time_to``.
         self.on_target = True
         self.t0 = time.perf_counter()
+        #: (max strain, detail measures or None) of the last check, for ``check(again=True)``.
+        self._measured = None
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
@@ -84,7 +87,7 @@ class Monitor:
             strain, vectors = self._strains(positions)
         if not np.all(np.isfinite(strain)):
             return np.inf, np.inf, np.inf
-        force = self.springs.forces(positions, 1.0 / self.springs.rest, vectors=vectors)
+        force = self.springs.forces_columns(len(positions), *vectors, 1.0 / self.springs.rest)
         return (
             float(np.abs(strain).max()),
             math.sqrt(float(np.einsum("i,i", strain, strain)) / len(strain)),
@@ -93,29 +96,42 @@ class Monitor:
 
     def _strains(self, positions):
         """Every spring's strain, and (vectors, lengths) of the springs it came from (for the force)."""
-        vectors = self.springs.vectors(positions)
-        lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
-        return lengths / self.springs.rest - 1.0, (vectors, lengths)  # as SpringLengths.strains
+        # One coordinate a row, (3, springs): contiguous passes (the same sums as SpringLengths.strains).
+        vectors = self.springs.vectors_columns(np.ascontiguousarray(np.asarray(positions, dtype=float).T))
+        lengths = np.sqrt(dot_columns(vectors, vectors))
+        return lengths / self.springs.rest - 1.0, (vectors, lengths)
 
     def _keep_detail(self, positions, seconds, strain=None, vectors=None):
         max_s, rms_s, force = self.measure(positions, strain, vectors)
         self.detail.append((self.iteration, seconds, max_s, rms_s, force))
 
-    def check(self, positions, *, final=True):
+    def check(self, positions, *, final=True, again=False):
         """Record this iteration; return a stop reason, or None to go on.
 
         ``final=False`` lets a solver record intermediate stages (a step of a
-        continuation) without stopping on convergence.
+        continuation) without stopping on convergence. ``again=True``: the
+        positions are those of the last check, unchanged (a continuation's
+        last stage ends where its polish begins): their measures are reused.
         """
         seconds = time.perf_counter() - self.t0
-        with np.errstate(invalid="ignore", over="ignore"):
-            strain, vectors = self._strains(positions)  # once, for the stop and the detail
-            max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
-        self.history.append((seconds, max_s))
-        if _log_spaced(self.iteration):
+        measured = self._measured if again else None
+        if measured is not None:
+            max_s, detail = measured
+            self.history.append((seconds, max_s))
+            if _log_spaced(self.iteration):
+                self.detail.append((self.iteration, seconds) + (detail if detail is not None
+                                                                else self.measure(positions)))
+        else:
             with np.errstate(invalid="ignore", over="ignore"):
-                self._keep_detail(positions, seconds, strain, vectors)
-        del vectors
+                strain, vectors = self._strains(positions)  # once, for the stop and the detail
+                max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
+            self.history.append((seconds, max_s))
+            if _log_spaced(self.iteration):
+                with np.errstate(invalid="ignore", over="ignore"):
+                    self._keep_detail(positions, seconds, strain, vectors)
+            del strain, vectors
+        detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
+        self._measured = (max_s, detail_now)
         for level in MILESTONES if self.on_target else ():
             if max_s <= level and level not in self.time_to:
                 self.time_to[level] = seconds

@@ -276,11 +276,10 @@ class Conditions:
     def transpose_times(self, G, y):
         """J^T y as (particles, 3)."""
         y = np.append(y[:self.count], 0.0)
-        # Summed one coordinate a row, (3, particles), then turned once.
-        out = np.zeros((3, self.n_points))
+        out = np.zeros((self.n_points, 3))
         for group, g in zip(self.groups, G):
-            out[:, group.vertices] = np.einsum("ikn,kn->in", g, y[group.conditions])
-        return np.ascontiguousarray(out.T)
+            out[group.vertices] = np.einsum("ikn,kn->ni", g, y[group.conditions])
+        return out
 
     def jacobian(self, x):
         """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
@@ -511,7 +510,7 @@ ACCEPTANCE = ("watchdog", "residual")
 
 
 def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, mu_limit=None,  # noqa: C901
-            max_tries=12, max_corrections=4, acceptance="watchdog"):
+            max_tries=12, max_corrections=4, acceptance="watchdog", r=None, checked=False):
     # One loop holds the step rule (watchdog, damping retries, stage exits): split, it reads worse.
     """Damped minimum-norm Gauss-Newton iterations from ``x``.
 
@@ -533,15 +532,21 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
         An intermediate stage that needs more iterations, or more damping,
         gives up with STAGE_FAILED: the continuation then takes a shorter step.
     acceptance : {"watchdog", "residual"}
+    r : (conditions,) float, optional
+        The residual at ``x``, if known (the end of the stage before).
+    checked : bool
+        ``x`` is what the monitor checked last (its measures are reused).
 
     Returns
     -------
-    positions, reason
-        ``reason`` is None when an intermediate stage reached ``tol_merit``.
+    positions, reason, residual
+        ``reason`` is None when an intermediate stage reached ``tol_merit``;
+        ``residual`` is the one at ``positions``.
     """
     if acceptance not in ACCEPTANCE:
         raise ValueError(f"acceptance {acceptance!r}: one of {', '.join(ACCEPTANCE)}")
-    r = conditions.residual(x)
+    if r is None:
+        r = conditions.residual(x)
     merit = float(np.abs(r / conditions.length_scale).max())
     mu = 0.0
     done = 0
@@ -552,13 +557,14 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
         # With held angles, the answer must hold them too, not only the lengths.
         held_ok = (conditions.hold is None
                    or np.abs(r[conditions.count:] / conditions.hold.scale).max() <= monitor.tol_strain)
-        reason = monitor.check(x, final=final and held_ok)
+        reason = monitor.check(x, final=final and held_ok, again=checked)
+        checked = False
         if reason is not None:
-            return x, reason
+            return x, reason, r
         if not final and merit <= tol_merit:
-            return x, None
+            return x, None, r
         if stage_iterations is not None and done >= stage_iterations:
-            return x, STAGE_FAILED
+            return x, STAGE_FAILED, r
         if watchdog:
             watchdog = watchdog[:3] + (watchdog[3] + 1,)
             if _norm(r) < watchdog[2]:
@@ -603,12 +609,12 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 break
             mu = max(mu * 10.0, 1e-8)
             if mu_limit is not None and mu > mu_limit:
-                return x, STAGE_FAILED
+                return x, STAGE_FAILED, r
         else:
             # No damping made progress: at the precision floor or stuck.
             if monitor.last is not None and monitor.last <= monitor.tol_strain:
-                return x, CONVERGED
-            return x, STALLED if final else STAGE_FAILED
+                return x, CONVERGED, r
+            return x, STALLED if final else STAGE_FAILED, r
 
 
 def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0,  # noqa: C901
@@ -662,6 +668,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
+    r_done, last_converged = None, False  # the residual at x_done; whether the last stage reached the target
     if not problem.from_flat:
         largest, done, x_done = 0.0, 1.0, problem.start.copy()  # no path from a flat sheet: project the start
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
@@ -681,11 +688,12 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if hold is not None:
                 hold.targets = np.radians(angles * target)
             stages += 1
-            x_new, status = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
-                                    stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
+            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
+                                           stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
             if status is None:
-                done, x_done = target, x_new
+                done, x_done, r_done = target, x_new, r_new
                 if done >= 1.0:
+                    last_converged = True
                     break
                 increment = min(2.0 * increment, step_degrees / largest)
             elif status == STAGE_FAILED:
@@ -708,7 +716,11 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             monitor.on_target = True
             if hold is not None:
                 hold.targets = np.radians(angles)
-            x, reason = project(conditions, x, monitor, tol_merit=0.0, final=True, acceptance=acceptance)
+            # The polish starts where the stage that reached the target ended, with the same held
+            # targets: that stage's residual and its last check hold (not so after a failed stage).
+            known = r_done if last_converged else None
+            x, reason, _ = project(conditions, x, monitor, tol_merit=0.0, final=True, acceptance=acceptance,
+                                   r=known, checked=known is not None)
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)
     message = ""
