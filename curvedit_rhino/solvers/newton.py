@@ -99,7 +99,6 @@ class Conditions:
                                              [self.row_cell] * 4).astype(np.int32)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
         self._layout()
-        self._all_conditions = None  # every group's conditions, one array (for times), made when first asked
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
@@ -131,10 +130,8 @@ class Conditions:
     def times(self, G, field):
         """J_band times a displacement field (n, 3): (conditions,) float."""
         dots = [np.einsum("ikn,in->kn", g, field[group.vertices].T) for group, g in zip(self.groups, G)]
-        if self._all_conditions is None:
-            self._all_conditions = np.concatenate([group.conditions.ravel() for group in self.groups])
-        return np.bincount(self._all_conditions, weights=np.concatenate([d.ravel() for d in dots]),
-                           minlength=self.count + 1)[:self.count]
+        return np.bincount(np.concatenate([group.conditions.ravel() for group in self.groups]),
+                           weights=np.concatenate([d.ravel() for d in dots]), minlength=self.count + 1)[:self.count]
 
     def _layout(self):
         """The slots grouped by particle, and where the products of their gradients go in J J^T's band.
@@ -254,9 +251,21 @@ class Conditions:
         G = self._slot_gradients(x)
         return [np.take(G, group.slots, axis=1) for group in self.groups]
 
-    def normal_matrix(self, G, mu):
-        """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions)."""
-        ab = np.zeros((self.band + 1) * self.count)
+    def normal_matrix(self, G, mu, out=None):
+        """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions).
+
+        ``out``: a band array of an earlier call, whose memory is used again
+        (its values are overwritten, never read).
+        """
+        shape = (self.band + 1, self.count)
+        if out is None or out.shape != shape or out.dtype != np.float64 or not out.flags.f_contiguous:
+            out = np.empty(shape, order="F")
+        ab = out.T.reshape(-1)  # a view: the band column by column
+        # Each block's sums are written into its stretch of the band, added
+        # only where it overlaps the stretches before it (ab[:filled] holds
+        # values), and the gaps are zeroed: one pass over the band, not a
+        # zero fill and then an addition of every stretch.
+        filled = 0
         for start, stop, base, size, parts in self.blocks:
             products = np.empty(stop - start)
             at = 0
@@ -267,8 +276,15 @@ class Conditions:
                     rows = (k_slots - k) * members
                     np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
                     at += rows
-            ab[base:base + size] += np.bincount(self.pair_target[start:stop], weights=products,
-                                                minlength=size + 1)[:size]
+            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
+            del products
+            if base > filled:
+                ab[filled:base] = 0.0
+            seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
+            ab[base:seen] += sums[:seen - base]
+            ab[seen:base + size] = sums[seen - base:size]
+            filled = max(filled, base + size)
+        ab[filled:] = 0.0
         ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         ab[self.band] += mu
         return ab
@@ -553,6 +569,7 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
     # None: no unchecked step pending; (x, r, norm, iterations) where they began;
     # False: the watchdog fired once, every later step is checked.
     watchdog = None if acceptance == "watchdog" else False
+    normal = None
     while True:
         # With held angles, the answer must hold them too, not only the lengths.
         held_ok = (conditions.hold is None
@@ -576,10 +593,14 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 mu = max(mu, 1e-8)
                 watchdog = False
         done += 1
-        normal = band = G = None  # let the last factor and matrices go before the next are built
+        # The last factor's memory holds the next J J^T (no fresh band array, no page faults on it);
+        # let the rest of the last factor and matrices go before the next are built.
+        spare = getattr(normal.solver, "factor", None) if normal is not None else None
+        normal = band = G = None
         G = conditions.gradients(x)
         H = conditions.hold_gradients(x) if conditions.hold is not None else None
-        band = conditions.normal_matrix(G, 0.0)
+        band = conditions.normal_matrix(G, 0.0, out=spare)
+        spare = None
         held = held_blocks(conditions, G, H) if H else None
         for attempt in range(max_tries):
             if band is None:

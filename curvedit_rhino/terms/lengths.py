@@ -35,8 +35,6 @@ class SpringLengths:
         # (int32 when it holds them: half the memory, and numpy.take is as fast.)
         index = np.int32 if len(self.edges) and self.edges.max() < 2**31 - 1 else np.int64
         self._first, self._second = (np.ascontiguousarray(end, dtype=index) for end in self.edges.reshape(-1, 2).T)
-        # The residual's constants, once: d^2 and 2 d.
-        self._rest_squared, self._twice_rest = self.rest**2, 2.0 * self.rest
 
     def vectors(self, x):
         """(m, 3) float: second end minus first end."""
@@ -86,8 +84,8 @@ class SpringLengths:
         e = self.vectors_columns(xt)
         squared = dot_columns(e, e)
         del e
-        squared -= self._rest_squared
-        return np.divide(squared, self._twice_rest, out=out)
+        squared -= self.rest**2
+        return np.divide(squared, 2.0 * self.rest, out=out)
 
     def gradient_blocks(self, x):
         """(m, 6) float: d residual / d (first end, second end)."""
