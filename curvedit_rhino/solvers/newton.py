@@ -113,8 +113,11 @@ class Conditions:
         """Residuals: the banded conditions, then the held crease angles (if any)."""
         xt = _columns(x)
         r = np.empty(self.count + (self.hold.count if self.hold is not None else 0))
-        r[self.row_len] = self.lengths.residual_columns(xt)
-        r[self.row_cell] = self.panels.residual_columns(xt)
+        # A piece at a time: a chain of elementwise passes whose temporaries stay in cache.
+        for part in _pieces(len(self.row_len)):
+            r[self.row_len[part]] = self.lengths.residual_columns(xt, part)
+        for part in _pieces(len(self.row_cell)):
+            r[self.row_cell[part]] = self.panels.residual_columns(xt, part)
         if self.hold is not None:
             r[self.count:] = self.hold.residual_columns(xt)
         return r
@@ -228,19 +231,20 @@ class Conditions:
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
         # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place,
         # computed one coordinate a row (the layout of G: no transposes).
+        # A piece at a time, written into G: the temporaries stay in cache.
         xt = _columns(x)
-        spring = self.lengths.vectors_columns(xt)
-        spring /= self.rest
-        hinge = self.panels.gradient_columns(xt)
-        del xt
-        n_len, n_cell = spring.shape[1], len(self.cells)
+        n_len, n_cell = len(self.rest), len(self.cells)
         G = np.empty((3, 2 * n_len + 4 * n_cell + 1))
-        np.negative(spring, out=G[:, :n_len])
-        G[:, n_len:2 * n_len] = spring
-        del spring
-        for k, g in enumerate(hinge):
-            G[:, 2 * n_len + k * n_cell:2 * n_len + (k + 1) * n_cell] = g
-        del hinge
+        for part in _pieces(n_len):
+            spring = self.lengths.vectors_columns(xt, part)
+            spring /= self.rest[part]
+            np.negative(spring, out=G[:, part.start:part.stop])
+            G[:, n_len + part.start:n_len + part.stop] = spring
+        for part in _pieces(n_cell):
+            for k, g in enumerate(self.panels.gradient_columns(xt, part)):
+                at = 2 * n_len + k * n_cell
+                G[:, at + part.start:at + part.stop] = g
+        del xt
         G[:, -1] = 0.0
         if self.slot_free is not None:
             G[:, :-1][:, ~self.slot_free] = 0.0
@@ -305,6 +309,17 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+#: Conditions worked at a time in the residual and the gradients: a piece's
+#: temporaries, a dozen rows of this many, fit in a core's cache.
+PIECE = 8192
+
+
+def _pieces(count, size=None):
+    """Slices that cover range(count), ``size`` (default :data:`PIECE`) long."""
+    size = PIECE if size is None else size
+    return [slice(start, min(start + size, count)) for start in range(0, count, size)]
 
 
 def _columns(x):

@@ -48,19 +48,20 @@ class PanelFlatness:
         a, b, c, d = self._points(x)
         return dihedral(a, d, b, c, gradient=False)[0] * self.scale
 
-    def residual_columns(self, xt):
-        """:meth:`residual` of positions given as (3, n) (the Newton solver's layout)."""
-        a, b, c, d = (np.take(xt, index, axis=1) for index in self._corner)
+    def residual_columns(self, xt, part=slice(None)):
+        """:meth:`residual` (of cells ``part``) of positions given as (3, n) (the Newton solver's layout)."""
+        a, b, c, d = (np.take(xt, index[part], axis=1) for index in self._corner)
         angle = dihedral_columns(a, d, b, c, gradient=False)[0]
-        angle *= self.scale
+        angle *= self.scale[part]
         return angle
 
-    def gradient_columns(self, xt):
-        """d residual / d (a, b, c, d) in the order of ``corners``: four (3, cells) float."""
-        a, b, c, d = (np.take(xt, index, axis=1) for index in self._corner)
+    def gradient_columns(self, xt, part=slice(None)):
+        """d residual / d (a, b, c, d) (of cells ``part``) in the order of ``corners``: four (3, cells) float."""
+        a, b, c, d = (np.take(xt, index[part], axis=1) for index in self._corner)
         _, hinge = dihedral_columns(a, d, b, c, gradient=True)
+        scale = self.scale[part]
         for g in hinge:
-            g *= self.scale
+            g *= scale
         return hinge
 
     def gradient_blocks(self, x):

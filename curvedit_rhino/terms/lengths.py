@@ -73,19 +73,23 @@ class SpringLengths:
         e = self.vectors(x)
         return (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
 
-    def vectors_columns(self, xt):
-        """(3, m) float: second end minus first end, of positions given as (3, n) (one coordinate a row)."""
-        e = np.take(xt, self._second, axis=1)
-        e -= np.take(xt, self._first, axis=1)
+    def vectors_columns(self, xt, part=slice(None)):
+        """(3, m) float: second end minus first end, of positions given as (3, n) (one coordinate a row).
+
+        ``part``: a slice of the springs, to work a cache-sized piece at a time.
+        """
+        e = np.take(xt, self._second[part], axis=1)
+        e -= np.take(xt, self._first[part], axis=1)
         return e
 
-    def residual_columns(self, xt, out=None):
-        """:meth:`residual` of positions given as (3, n) (the Newton solver's layout), into ``out`` if given."""
-        e = self.vectors_columns(xt)
+    def residual_columns(self, xt, part=slice(None)):
+        """:meth:`residual` (of springs ``part``) of positions given as (3, n) (the Newton solver's layout)."""
+        e = self.vectors_columns(xt, part)
         squared = dot_columns(e, e)
         del e
-        squared -= self.rest**2
-        return np.divide(squared, 2.0 * self.rest, out=out)
+        rest = self.rest[part]
+        squared -= rest**2
+        return np.divide(squared, 2.0 * rest, out=squared)
 
     def gradient_blocks(self, x):
         """(m, 6) float: d residual / d (first end, second end)."""
