@@ -551,6 +551,23 @@ def dihedral(a, d, b, c, gradient=True):
     return angle, (ga, gb, gc, gd)
 
 
+#: Elements worked at a time by the hot loops of the solvers (a chain of
+#: elementwise passes): a piece's temporaries, a dozen rows of this many,
+#: fit in a core's cache (at 100,000 divisions the Newton residual is twice
+#: as fast a piece at a time as in whole arrays).
+PIECE = 8192
+
+
+def pieces(count, size=None):
+    """Slices that cover range(count), ``size`` (default :data:`PIECE`) long.
+
+    >>> pieces(5, 2)
+    [slice(0, 2, None), slice(2, 4, None), slice(4, 5, None)]
+    """
+    size = PIECE if size is None else size
+    return [slice(start, min(start + size, count)) for start in range(0, count, size)]
+
+
 def cross_columns(u, v):
     """Cross products of (3, n) arrays, one coordinate a row: contiguous rows, no strided columns."""
     out = np.empty(np.broadcast_shapes(u.shape, v.shape))

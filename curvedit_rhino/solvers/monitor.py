@@ -15,7 +15,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from ..geometry import dot_columns
+from ..geometry import PIECE, dot_columns
 from .result import MILESTONES, SolveResult
 from .stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS
 
@@ -78,31 +78,48 @@ class Monitor:
         strain = self.springs.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
-    def measure(self, positions, strain=None, vectors=None):
+    def measure(self, positions, strain=None, pull=None):
         """(max strain, rms strain, largest residual force) of these positions.
 
-        ``strain``, ``vectors``: theirs, if known (:meth:`_strains`).
+        ``strain``, ``pull``: theirs, if known (:meth:`_strains`).
         """
-        if strain is None:
-            strain, vectors = self._strains(positions)
+        if strain is None or pull is None:
+            strain, pull = self._strains(positions, pull=True)
         if not np.all(np.isfinite(strain)):
             return np.inf, np.inf, np.inf
-        force = self.springs.forces_columns(len(positions), *vectors, 1.0 / self.springs.rest)
+        force = self.springs.sum_pulls(len(positions), pull)
+        del pull
         return (
             float(np.abs(strain).max()),
             math.sqrt(float(np.einsum("i,i", strain, strain)) / len(strain)),
             math.sqrt(float(np.einsum("ij,ij->i", force, force).max())),
         )
 
-    def _strains(self, positions):
-        """Every spring's strain, and (vectors, lengths) of the springs it came from (for the force)."""
-        # One coordinate a row, (3, springs): contiguous passes (the same sums as SpringLengths.strains).
-        vectors = self.springs.vectors_columns(np.ascontiguousarray(np.asarray(positions, dtype=float).T))
-        lengths = np.sqrt(dot_columns(vectors, vectors))
-        return lengths / self.springs.rest - 1.0, (vectors, lengths)
+    def _strains(self, positions, pull=False):
+        """Every spring's strain (m,) and, if ``pull``, its pull (3, m) as springs of EA = 1 (for the force).
 
-    def _keep_detail(self, positions, seconds, strain=None, vectors=None):
-        max_s, rms_s, force = self.measure(positions, strain, vectors)
+        As SpringLengths.strains and .forces with stiffness 1 / d; worked a
+        piece of springs at a time, one coordinate a row (contiguous passes
+        whose temporaries stay in cache).
+        """
+        springs = self.springs
+        xt = np.ascontiguousarray(np.asarray(positions, dtype=float).T)
+        count = len(springs.rest)
+        strain = np.empty(count)
+        pulls = np.empty((3, count)) if pull else None
+        for start in range(0, count, PIECE):
+            part = slice(start, min(start + PIECE, count))
+            vectors = springs.vectors_columns(xt, part)
+            lengths = np.sqrt(dot_columns(vectors, vectors))
+            rest = springs.rest[part]
+            np.divide(lengths, rest, out=strain[part])
+            strain[part] -= 1.0
+            if pull:
+                np.multiply(vectors, (1.0 / rest) * (lengths - rest) / lengths, out=pulls[:, part])
+        return strain, pulls
+
+    def _keep_detail(self, positions, seconds, strain=None, pull=None):
+        max_s, rms_s, force = self.measure(positions, strain, pull)
         self.detail.append((self.iteration, seconds, max_s, rms_s, force))
 
     def check(self, positions, *, final=True, again=False):
@@ -122,14 +139,16 @@ class Monitor:
                 self.detail.append((self.iteration, seconds) + (detail if detail is not None
                                                                 else self.measure(positions)))
         else:
-            with np.errstate(invalid="ignore", over="ignore"):
-                strain, vectors = self._strains(positions)  # once, for the stop and the detail
+            detailed = _log_spaced(self.iteration)
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                # Once, for the stop and the detail.
+                strain, pull = self._strains(positions, pull=detailed)
                 max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
             self.history.append((seconds, max_s))
-            if _log_spaced(self.iteration):
+            if detailed:
                 with np.errstate(invalid="ignore", over="ignore"):
-                    self._keep_detail(positions, seconds, strain, vectors)
-            del strain, vectors
+                    self._keep_detail(positions, seconds, strain, pull)
+            del strain, pull
         detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
         self._measured = (max_s, detail_now)
         for level in MILESTONES if self.on_target else ():

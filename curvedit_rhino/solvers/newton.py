@@ -47,7 +47,7 @@ from ..threads import blas_threads_for
 from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
-from ..geometry import dihedral
+from ..geometry import dihedral, pieces as _pieces
 
 
 class Conditions:
@@ -309,17 +309,6 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
-
-
-#: Conditions worked at a time in the residual and the gradients: a piece's
-#: temporaries, a dozen rows of this many, fit in a core's cache.
-PIECE = 8192
-
-
-def _pieces(count, size=None):
-    """Slices that cover range(count), ``size`` (default :data:`PIECE`) long."""
-    size = PIECE if size is None else size
-    return [slice(start, min(start + size, count)) for start in range(0, count, size)]
 
 
 def _columns(x):

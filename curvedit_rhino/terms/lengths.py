@@ -57,13 +57,13 @@ class SpringLengths:
         vec, length = (self.vectors(x), None) if vectors is None else vectors
         if length is None:
             length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
-        return self.forces_columns(len(x), vec.T, length, stiffness)
+        pull = np.multiply(vec.T, stiffness * (length - self.rest) / length, out=np.empty((3, len(vec))))
+        del vec, length
+        return self.sum_pulls(len(x), pull)
 
-    def forces_columns(self, n, vectors, length, stiffness=1.0):
-        """:meth:`forces` of ``n`` particles from the springs' vectors as (3, m) and their lengths (m,)."""
+    def sum_pulls(self, n, pull):
+        """(n, 3) float: each spring's pull (3, m), along it, summed at its ends (see :meth:`forces`)."""
         # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
-        pull = np.multiply(vectors, stiffness * (length - self.rest) / length, out=np.empty(vectors.shape))
-        del vectors, length
         # bincount, not numpy.add.at: the same sums, an order of magnitude faster.
         return np.column_stack([np.bincount(self._first, weights=pull[k], minlength=n)
                                 - np.bincount(self._second, weights=pull[k], minlength=n) for k in range(3)])
