@@ -400,7 +400,7 @@ def network_from_rows(grid, normal, fold_curves, min_length=0.0):
     pairs.append(np.column_stack([index[:-1, 1:].ravel(), index[1:, :-1].ravel()]))
     kinds.append(np.full((rows - 1) * divisions, ANTIDIAGONAL))
     edges = np.concatenate(pairs).astype(np.int64)
-    rest = np.linalg.norm(vertices[edges[:, 1]] - vertices[edges[:, 0]], axis=1)
+    rest = geometry.row_norms(vertices[edges[:, 1]] - vertices[edges[:, 0]])
     if np.any(rest <= min_length):
         k = int(np.argmin(rest))
         raise InputError(
