@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import creases
-from ..geometry import dihedral, dihedral_columns
+from ..geometry import dihedral, dihedral_columns, pieces
 
 
 class HeldCreaseAngle:
@@ -45,9 +45,13 @@ class HeldCreaseAngle:
 
     def residual_columns(self, xt):
         """:meth:`residual` of positions given as (3, n) (the Newton solver's layout)."""
-        values = np.array([s * np.mean(dihedral_columns(*(np.take(xt, i, axis=1) for i in (a, d, b, c)), False)[0])
-                           for s, (a, d, b, c) in zip(self.sign, self.rows)])
-        return (values - self.targets) * self.scale
+        values = []
+        for s, (a, d, b, c) in zip(self.sign, self.rows):
+            angles = np.empty(len(a))
+            for part in pieces(len(a)):  # a piece at a time: the temporaries stay in cache
+                angles[part] = dihedral_columns(*(np.take(xt, i[part], axis=1) for i in (a, d, b, c)), False)[0]
+            values.append(s * np.mean(angles))
+        return (np.array(values) - self.targets) * self.scale
 
     def residual(self, x):
         """(mean angle - target) times the crease's segment length, (f,) float."""
@@ -57,10 +61,16 @@ class HeldCreaseAngle:
         """d residual / d positions, one (n, 3) array per fold."""
         out = []
         n = len(x)
+        # One coordinate a row, (3, n): contiguous gathers and passes, and bincount reads its weights in place.
+        xt = np.ascontiguousarray(np.asarray(x, dtype=float).T)
         for s, scale, (a, d, b, c) in zip(self.sign, self.scale, self.rows):
-            _, grads = dihedral(*(np.take(x, i, axis=0) for i in (a, d, b, c)), True)
+            _, grads = dihedral_columns(*(np.take(xt, i, axis=1) for i in (a, d, b, c)), True)
             index = np.concatenate([a, b, c, d])
-            g = np.concatenate(grads)
-            field = np.column_stack([np.bincount(index, weights=g[:, k], minlength=n) for k in range(3)])
-            out.append(field * (s * scale / len(a)))
+            g = np.concatenate(grads, axis=1)
+            del grads
+            field = np.empty((n, 3))
+            for k in range(3):
+                field[:, k] = np.bincount(index, weights=g[k], minlength=n)
+            field *= s * scale / len(a)
+            out.append(field)
         return out
