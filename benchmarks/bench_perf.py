@@ -543,9 +543,12 @@ def point_size(divisions_list, repeats):
     rows = []
     for n in divisions_list:
         curves = s_curves(max(4000, 8 * n))
-        t0 = time.perf_counter()
-        result = fold_polylines(curves, divisions=n, angle=60.0, max_seconds=600)
-        total = time.perf_counter() - t0
+        totals, solves = [], []
+        for _ in range(repeats):  # end to end: every run's time kept (least and most reported)
+            t0 = time.perf_counter()
+            result = fold_polylines(curves, divisions=n, angle=60.0, max_seconds=600)
+            totals.append(time.perf_counter() - t0)
+            solves.append(result.seconds)
         tracemalloc.start()
         fold_polylines(curves, divisions=n, angle=60.0, max_seconds=600)
         _, peak = tracemalloc.get_traced_memory()
@@ -557,25 +560,39 @@ def point_size(divisions_list, repeats):
         ab = conditions.normal_matrix(G, 0.0)
         r = conditions.residual(result.positions)
         with blas(1):
-            t_factor, _ = best_of(repeats, lambda ab=ab, r=r: scipy.linalg.cho_solve_banded(
-                (scipy.linalg.cholesky_banded(ab, lower=False, check_finite=False), False), r,
-                check_finite=False))
+            # Numerator and denominator each the least of several runs, in the same run of this script:
+            # noise on a shared machine only ever adds time.
+            factor_times = []
+            for _ in range(max(repeats, 5)):
+                t_one, _ = best_of(1, lambda ab=ab, r=r: scipy.linalg.cho_solve_banded(
+                    (scipy.linalg.cholesky_banded(ab, lower=False, check_finite=False), False), r,
+                    check_finite=False))
+                factor_times.append(t_one)
+            t_factor, t_factor_median = min(factor_times), float(np.median(factor_times))
             start = rotation.fold_start(network, result.angles)
             problem = FoldProblem(network=network, start=start, angles=result.angles)
             caps = resolve("newton", max_seconds=600)
-            _, timed = best_of(1, lambda p=problem, caps=caps: newton.solve(p, **caps))
+            timed = min((newton.solve(problem, **caps) for _ in range(repeats)), key=lambda t: t.seconds)
         per_iteration = timed.seconds / max(timed.iterations, 1)
         particles = len(network.vertices_xyz)
-        rows.append([n, particles, conditions.count, f"{result.seconds:.2f}", f"{total:.2f}", result.iterations,
-                     f"{result.max_strain:.1e}", f"{peak / particles:.0f}", f"{per_iteration * 1e3:.0f}",
-                     f"{t_factor * 1e3:.1f}", f"{per_iteration / t_factor:.1f}"])
-    say(f"Folds of the s-curves at 60 degrees to 1e-9 (solver's own BLAS limit: one thread; {load()}):")
+        rows.append([n, particles, conditions.count, f"{min(solves):.2f}", f"{min(totals):.2f} - {max(totals):.2f}",
+                     result.iterations, f"{result.max_strain:.1e}", f"{peak / particles:.0f}",
+                     f"{timed.seconds:.2f}", f"{per_iteration * 1e3:.0f}",
+                     f"{t_factor * 1e3:.1f} ({t_factor_median * 1e3:.1f})", f"{per_iteration / t_factor:.1f}",
+                     f"{per_iteration / t_factor_median:.1f}"])
+    say(f"Folds of the s-curves at 60 degrees to 1e-9 (solver's own BLAS limit: one thread; {load()}; "
+        f"{repeats} runs of each):")
     say()
-    table(["divisions", "particles", "conditions", "solve s", "fold_polylines s", "iterations", "max strain",
-           "peak bytes per particle", "ms per iteration", "one factor + solve ms", "iteration / factor+solve"],
+    table(["divisions", "particles", "conditions", "solve s (least)", "fold_polylines s (least - most)",
+           "iterations", "max strain", "peak bytes per particle", "free solve s (least)", "ms per iteration",
+           "one factor + solve ms, least (median)", "iteration / factor+solve", "same, median factor"],
           rows)
-    say("The time per iteration includes the continuation's geometry (the fold start and refolds), the "
-        "gradients, the assembly of J J^T, the chord corrections and the monitor's strain checks.")
+    say("The first columns are the fold as fold_polylines makes it (the angle held); the time per iteration "
+        "is that of the free solve (newton.solve on the same network from the paper's fold start), the least "
+        "of the runs, over one banded factor and solve of the package's J J^T at the answer (least, and "
+        "median, of at least 5). It includes the continuation's geometry (the fold start and refolds), the "
+        "condition tables (built once per solve), the gradients, the assembly of J J^T, the chord "
+        "corrections and the monitor's strain checks.")
     say()
     point_assembly(divisions_list[0], repeats)
 

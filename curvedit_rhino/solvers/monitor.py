@@ -131,26 +131,7 @@ class Monitor:
         last stage ends where its polish begins): their measures are reused.
         """
         seconds = time.perf_counter() - self.t0
-        measured = self._measured if again else None
-        if measured is not None:
-            max_s, detail = measured
-            self.history.append((seconds, max_s))
-            if _log_spaced(self.iteration):
-                self.detail.append((self.iteration, seconds) + (detail if detail is not None
-                                                                else self.measure(positions)))
-        else:
-            detailed = _log_spaced(self.iteration)
-            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-                # Once, for the stop and the detail.
-                strain, pull = self._strains(positions, pull=detailed)
-                max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
-            self.history.append((seconds, max_s))
-            if detailed:
-                with np.errstate(invalid="ignore", over="ignore"):
-                    self._keep_detail(positions, seconds, strain, pull)
-            del strain, pull
-        detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
-        self._measured = (max_s, detail_now)
+        max_s = self._record(positions, seconds, again)
         for level in MILESTONES if self.on_target else ():
             if max_s <= level and level not in self.time_to:
                 self.time_to[level] = seconds
@@ -174,6 +155,30 @@ class Monitor:
                 self._keep_detail(positions, seconds)
         self.iteration += 1
         return reason
+
+    def _record(self, positions, seconds, again):
+        """Measure (or, ``again``, reuse the last measures of) the positions into history and detail; max strain."""
+        measured = self._measured if again else None
+        if measured is not None:
+            max_s, detail = measured
+            self.history.append((seconds, max_s))
+            if _log_spaced(self.iteration):
+                self.detail.append((self.iteration, seconds) + (detail if detail is not None
+                                                                else self.measure(positions)))
+        else:
+            detailed = _log_spaced(self.iteration)
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                # Once, for the stop and the detail.
+                strain, pull = self._strains(positions, pull=detailed)
+                max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
+            self.history.append((seconds, max_s))
+            if detailed:
+                with np.errstate(invalid="ignore", over="ignore"):
+                    self._keep_detail(positions, seconds, strain, pull)
+            del strain, pull
+        detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
+        self._measured = (max_s, detail_now)
+        return max_s
 
     def result(self, positions, reason, message=""):
         iterations = max(self.iteration - 1, 0)

@@ -47,7 +47,7 @@ from ..threads import blas_threads_for
 from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
-from ..geometry import dihedral, pieces as _pieces
+from ..geometry import pieces as _pieces
 
 
 class Conditions:
