@@ -6,7 +6,8 @@ The drawing is fig10_b's three S-curves (analytic, densely sampled), folded
 to 60 degrees, solved to 1e-9. For each division count: the solve's time and
 iterations, the whole fold_polylines call's time (division, fold and solve),
 and the peak memory traced by tracemalloc during a second, separate call
-(numpy and scipy report their arrays to it), per particle. The exponent is
+(numpy and scipy report their arrays to it), per particle. Times are the
+least of ``--repeats`` folds (noise on a shared machine only adds time). The exponent is
 the least-squares slope of log(solve time) against log(divisions). The time
 per iteration is set against one banded Cholesky factor and solve of the
 package's own J J^T at the answer (its lower bound: every iteration factors
@@ -62,6 +63,7 @@ def main(argv=None):
     parser.add_argument("--divisions", default=DEFAULT)
     parser.add_argument("--angle", type=float, default=60.0)
     parser.add_argument("--markdown", metavar="FILE")
+    parser.add_argument("--repeats", type=int, default=3, help="folds per size; the least time is reported")
     args = parser.parse_args(argv)
     counts = [int(v) for v in args.divisions.split(",")]
 
@@ -74,15 +76,20 @@ def main(argv=None):
           f"{'strain':>8s} {'peak MB':>8s} {'B/particle':>10s} {'ms/iter':>8s} {'factor ms':>9s} {'ratio':>6s}")
     for n in counts:
         curves = s_curves(max(4000, 8 * n))
-        t0 = time.perf_counter()
-        result = fold_polylines(curves, divisions=n, angle=args.angle, max_seconds=600)
-        total = time.perf_counter() - t0
+        runs = []
+        for _ in range(args.repeats):  # the least of several: noise on a shared machine only adds time
+            t0 = time.perf_counter()
+            run = fold_polylines(curves, divisions=n, angle=args.angle, max_seconds=600)
+            runs.append((time.perf_counter() - t0, run))
+        total = min(t for t, _ in runs)
+        result = min((run for _, run in runs), key=lambda run: run.seconds)
         tracemalloc.start()
         fold_polylines(curves, divisions=n, angle=args.angle, max_seconds=600)
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         particles = 3 * (n + 1)
-        per_iteration, factor = result.seconds / max(result.iterations, 1), factor_seconds(result)
+        per_iteration = result.seconds / max(result.iterations, 1)
+        factor = factor_seconds(result, repeats=max(3, args.repeats))
         row = (n, particles, result.seconds, total, result.iterations, result.max_strain, peak / 1e6,
                peak / particles, result.converged, per_iteration, factor)
         rows.append(row)
@@ -98,7 +105,10 @@ def main(argv=None):
     print(f"\nfitted exponent of solve time against divisions: {exponent:.2f} (1000 and up), "
           f"{exponent_all:.2f} (all)")
     if args.markdown:
-        lines = [f"Measured with {load} at the start; the solvers ran BLAS on one thread (their own limit).", "",
+        end = "load average " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+        lines = [f"Measured with {load} at the start ({end} at the end); the solvers ran BLAS on one thread "
+                 f"(their own limit). Each size folded {args.repeats} times: the least solve time, the least "
+                 "fold_polylines time; the factor + solve the least of at least 3.", "",
                  ("| divisions | particles | solve time [s] | fold_polylines [s] | iterations | max strain | "
                   "peak memory [MB] | bytes per particle | ms per iteration | one factor + solve [ms] | "
                   "iteration / factor+solve |"), "|---|---|---|---|---|---|---|---|---|---|---|"]
