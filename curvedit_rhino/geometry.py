@@ -280,9 +280,17 @@ def _foot(query, start, vec, len2):
     """Parameter of the closest point on segments and the squared distance to it."""
     d = query - start
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.clip(np.nan_to_num(np.sum(d * vec, axis=-1) / len2), 0.0, 1.0)
-    foot = start + t[..., None] * vec
-    return t, np.sum((query - foot) ** 2, axis=-1)
+        t = np.clip(np.nan_to_num(_last_axis_dot(d, vec) / len2), 0.0, 1.0)
+    d = query - (start + t[..., None] * vec)
+    return t, _last_axis_dot(d, d)
+
+
+def _last_axis_dot(u, v):
+    """numpy.sum(u * v, axis=-1), the same values (the products summed in the same order), no (..., k) temporary."""
+    out = u[..., 0] * v[..., 0]
+    for k in range(1, u.shape[-1]):
+        out += u[..., k] * v[..., k]
+    return out
 
 
 def cross(a, b):
