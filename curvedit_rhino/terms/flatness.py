@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import cross, dihedral, dihedral_columns
+from ..geometry import cross, dihedral, dihedral_columns, row_norms
 
 
 class PanelFlatness:
@@ -34,9 +34,9 @@ class PanelFlatness:
         self.order = np.where(self.swapped[:, None], [1, 0, 3, 2], [0, 1, 2, 3])
         self.corners = np.take_along_axis(self.cells, self.order, axis=1)
         a, b, c, d = (network.vertices_xyz[self.corners[:, k]] for k in range(4))
-        diagonal = np.linalg.norm(d - a, axis=1)
-        height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal
-        height_c = np.linalg.norm(cross(c - a, d - a), axis=1) / diagonal
+        diagonal = row_norms(d - a)
+        height_b = row_norms(cross(b - a, d - a)) / diagonal
+        height_c = row_norms(cross(c - a, d - a)) / diagonal
         self.scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
         # Each corner's indices contiguous: numpy.take of rows from them is twice as fast as corners[:, k].
         self._corner = [np.ascontiguousarray(self.corners[:, k]) for k in range(4)]
