@@ -15,6 +15,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from ..geometry import PIECE, dot_columns
 from .result import MILESTONES, SolveResult
 from .stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS
 
@@ -66,6 +67,8 @@ class Monitor:
         #: levels do not count for ``time_to``.
         self.on_target = True
         self.t0 = time.perf_counter()
+        #: (max strain, detail measures or None) of the last check, for ``check(again=True)``.
+        self._measured = None
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
@@ -75,47 +78,60 @@ class Monitor:
         strain = self.springs.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
-    def measure(self, positions, strain=None, vectors=None):
+    def measure(self, positions, strain=None, pull=None):
         """(max strain, rms strain, largest residual force) of these positions.
 
-        ``strain``, ``vectors``: theirs, if known (:meth:`_strains`).
+        ``strain``, ``pull``: theirs, if known (:meth:`_strains`).
         """
-        if strain is None:
-            strain, vectors = self._strains(positions)
+        if strain is None or pull is None:
+            strain, pull = self._strains(positions, pull=True)
         if not np.all(np.isfinite(strain)):
             return np.inf, np.inf, np.inf
-        force = self.springs.forces(positions, 1.0 / self.springs.rest, vectors=vectors)
+        force = self.springs.sum_pulls(len(positions), pull)
+        del pull
         return (
             float(np.abs(strain).max()),
             math.sqrt(float(np.einsum("i,i", strain, strain)) / len(strain)),
             math.sqrt(float(np.einsum("ij,ij->i", force, force).max())),
         )
 
-    def _strains(self, positions):
-        """Every spring's strain, and (vectors, lengths) of the springs it came from (for the force)."""
-        vectors = self.springs.vectors(positions)
-        lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
-        return lengths / self.springs.rest - 1.0, (vectors, lengths)  # as SpringLengths.strains
+    def _strains(self, positions, pull=False):
+        """Every spring's strain (m,) and, if ``pull``, its pull (3, m) as springs of EA = 1 (for the force).
 
-    def _keep_detail(self, positions, seconds, strain=None, vectors=None):
-        max_s, rms_s, force = self.measure(positions, strain, vectors)
+        As SpringLengths.strains and .forces with stiffness 1 / d; worked a
+        piece of springs at a time, one coordinate a row (contiguous passes
+        whose temporaries stay in cache).
+        """
+        springs = self.springs
+        xt = np.ascontiguousarray(np.asarray(positions, dtype=float).T)
+        count = len(springs.rest)
+        strain = np.empty(count)
+        pulls = np.empty((3, count)) if pull else None
+        for start in range(0, count, PIECE):
+            part = slice(start, min(start + PIECE, count))
+            vectors = springs.vectors_columns(xt, part)
+            lengths = np.sqrt(dot_columns(vectors, vectors))
+            rest = springs.rest[part]
+            np.divide(lengths, rest, out=strain[part])
+            strain[part] -= 1.0
+            if pull:
+                np.multiply(vectors, (1.0 / rest) * (lengths - rest) / lengths, out=pulls[:, part])
+        return strain, pulls
+
+    def _keep_detail(self, positions, seconds, strain=None, pull=None):
+        max_s, rms_s, force = self.measure(positions, strain, pull)
         self.detail.append((self.iteration, seconds, max_s, rms_s, force))
 
-    def check(self, positions, *, final=True):
+    def check(self, positions, *, final=True, again=False):
         """Record this iteration; return a stop reason, or None to go on.
 
         ``final=False`` lets a solver record intermediate stages (a step of a
-        continuation) without stopping on convergence.
+        continuation) without stopping on convergence. ``again=True``: the
+        positions are those of the last check, unchanged (a continuation's
+        last stage ends where its polish begins): their measures are reused.
         """
         seconds = time.perf_counter() - self.t0
-        with np.errstate(invalid="ignore", over="ignore"):
-            strain, vectors = self._strains(positions)  # once, for the stop and the detail
-            max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
-        self.history.append((seconds, max_s))
-        if _log_spaced(self.iteration):
-            with np.errstate(invalid="ignore", over="ignore"):
-                self._keep_detail(positions, seconds, strain, vectors)
-        del vectors
+        max_s = self._record(positions, seconds, again)
         for level in MILESTONES if self.on_target else ():
             if max_s <= level and level not in self.time_to:
                 self.time_to[level] = seconds
@@ -139,6 +155,30 @@ class Monitor:
                 self._keep_detail(positions, seconds)
         self.iteration += 1
         return reason
+
+    def _record(self, positions, seconds, again):
+        """Measure (or, ``again``, reuse the last measures of) the positions into history and detail; max strain."""
+        measured = self._measured if again else None
+        if measured is not None:
+            max_s, detail = measured
+            self.history.append((seconds, max_s))
+            if _log_spaced(self.iteration):
+                self.detail.append((self.iteration, seconds) + (detail if detail is not None
+                                                                else self.measure(positions)))
+        else:
+            detailed = _log_spaced(self.iteration)
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                # Once, for the stop and the detail.
+                strain, pull = self._strains(positions, pull=detailed)
+                max_s = float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
+            self.history.append((seconds, max_s))
+            if detailed:
+                with np.errstate(invalid="ignore", over="ignore"):
+                    self._keep_detail(positions, seconds, strain, pull)
+            del strain, pull
+        detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
+        self._measured = (max_s, detail_now)
+        return max_s
 
     def result(self, positions, reason, message=""):
         iterations = max(self.iteration - 1, 0)

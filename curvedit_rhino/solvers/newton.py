@@ -47,7 +47,7 @@ from ..threads import blas_threads_for
 from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
-from ..geometry import dihedral
+from ..geometry import pieces as _pieces
 
 
 class Conditions:
@@ -111,11 +111,15 @@ class Conditions:
 
     def residual(self, x):
         """Residuals: the banded conditions, then the held crease angles (if any)."""
-        r = np.empty(self.count)
-        r[self.row_len] = self.lengths.residual(x)
-        r[self.row_cell] = self.panels.residual(x)
+        xt = _columns(x)
+        r = np.empty(self.count + (self.hold.count if self.hold is not None else 0))
+        # A piece at a time: a chain of elementwise passes whose temporaries stay in cache.
+        for part in _pieces(len(self.row_len)):
+            r[self.row_len[part]] = self.lengths.residual_columns(xt, part)
+        for part in _pieces(len(self.row_cell)):
+            r[self.row_cell[part]] = self.panels.residual_columns(xt, part)
         if self.hold is not None:
-            r = np.concatenate([r, self.hold.residual(x)])
+            r[self.count:] = self.hold.residual_columns(xt)
         return r
 
     def hold_gradients(self, x):
@@ -225,20 +229,22 @@ class Conditions:
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
-        # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place.
-        spring = self.lengths.vectors(x) / self.rest[:, None]
-        a, b, c, d = self.panels._points(x)
-        _, hinge = dihedral(a, d, b, c, gradient=True)
-        del a, b, c, d
-        n_len, n_cell = len(spring), len(self.cells)
+        # The blocks of SpringLengths.gradient_blocks and PanelFlatness.gradient_blocks, written in place,
+        # computed one coordinate a row (the layout of G: no transposes).
+        # A piece at a time, written into G: the temporaries stay in cache.
+        xt = _columns(x)
+        n_len, n_cell = len(self.rest), len(self.cells)
         G = np.empty((3, 2 * n_len + 4 * n_cell + 1))
-        np.negative(spring.T, out=G[:, :n_len])
-        G[:, n_len:2 * n_len] = spring.T
-        del spring
-        scale = self.cell_scale[:, None]
-        for k, g in enumerate(hinge):
-            np.multiply(g, scale, out=g)
-            G[:, 2 * n_len + k * n_cell:2 * n_len + (k + 1) * n_cell] = g.T
+        for part in _pieces(n_len):
+            spring = self.lengths.vectors_columns(xt, part)
+            spring /= self.rest[part]
+            np.negative(spring, out=G[:, part.start:part.stop])
+            G[:, n_len + part.start:n_len + part.stop] = spring
+        for part in _pieces(n_cell):
+            for k, g in enumerate(self.panels.gradient_columns(xt, part)):
+                at = 2 * n_len + k * n_cell
+                G[:, at + part.start:at + part.stop] = g
+        del xt
         G[:, -1] = 0.0
         if self.slot_free is not None:
             G[:, :-1][:, ~self.slot_free] = 0.0
@@ -249,9 +255,21 @@ class Conditions:
         G = self._slot_gradients(x)
         return [np.take(G, group.slots, axis=1) for group in self.groups]
 
-    def normal_matrix(self, G, mu):
-        """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions)."""
-        ab = np.zeros((self.band + 1) * self.count)
+    def normal_matrix(self, G, mu, out=None):
+        """J J^T + mu I in LAPACK's upper banded storage, (band + 1, conditions).
+
+        ``out``: a band array of an earlier call, whose memory is used again
+        (its values are overwritten, never read).
+        """
+        shape = (self.band + 1, self.count)
+        if out is None or out.shape != shape or out.dtype != np.float64 or not out.flags.f_contiguous:
+            out = np.empty(shape, order="F")
+        ab = out.T.reshape(-1)  # a view: the band column by column
+        # Each block's sums are written into its stretch of the band, added
+        # only where it overlaps the stretches before it (ab[:filled] holds
+        # values), and the gaps are zeroed: one pass over the band, not a
+        # zero fill and then an addition of every stretch.
+        filled = 0
         for start, stop, base, size, parts in self.blocks:
             products = np.empty(stop - start)
             at = 0
@@ -262,8 +280,15 @@ class Conditions:
                     rows = (k_slots - k) * members
                     np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
                     at += rows
-            ab[base:base + size] += np.bincount(self.pair_target[start:stop], weights=products,
-                                                minlength=size + 1)[:size]
+            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
+            del products
+            if base > filled:
+                ab[filled:base] = 0.0
+            seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
+            ab[base:seen] += sums[:seen - base]
+            ab[seen:base + size] = sums[seen - base:size]
+            filled = max(filled, base + size)
+        ab[filled:] = 0.0
         ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         ab[self.band] += mu
         return ab
@@ -284,6 +309,11 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _columns(x):
+    """Positions (n, 3) as (3, n), one coordinate a row, contiguous (the layout of the hot loop's gathers)."""
+    return np.ascontiguousarray(np.asarray(x, dtype=float).T)
 
 
 class _Group:
@@ -500,7 +530,7 @@ ACCEPTANCE = ("watchdog", "residual")
 
 
 def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, mu_limit=None,  # noqa: C901
-            max_tries=12, max_corrections=4, acceptance="watchdog"):
+            max_tries=12, max_corrections=4, acceptance="watchdog", r=None, checked=False):
     # One loop holds the step rule (watchdog, damping retries, stage exits): split, it reads worse.
     """Damped minimum-norm Gauss-Newton iterations from ``x``.
 
@@ -522,32 +552,40 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
         An intermediate stage that needs more iterations, or more damping,
         gives up with STAGE_FAILED: the continuation then takes a shorter step.
     acceptance : {"watchdog", "residual"}
+    r : (conditions,) float, optional
+        The residual at ``x``, if known (the end of the stage before).
+    checked : bool
+        ``x`` is what the monitor checked last (its measures are reused).
 
     Returns
     -------
-    positions, reason
-        ``reason`` is None when an intermediate stage reached ``tol_merit``.
+    positions, reason, residual
+        ``reason`` is None when an intermediate stage reached ``tol_merit``;
+        ``residual`` is the one at ``positions``.
     """
     if acceptance not in ACCEPTANCE:
         raise ValueError(f"acceptance {acceptance!r}: one of {', '.join(ACCEPTANCE)}")
-    r = conditions.residual(x)
+    if r is None:
+        r = conditions.residual(x)
     merit = float(np.abs(r / conditions.length_scale).max())
     mu = 0.0
     done = 0
     # None: no unchecked step pending; (x, r, norm, iterations) where they began;
     # False: the watchdog fired once, every later step is checked.
     watchdog = None if acceptance == "watchdog" else False
+    normal = None
     while True:
         # With held angles, the answer must hold them too, not only the lengths.
         held_ok = (conditions.hold is None
                    or np.abs(r[conditions.count:] / conditions.hold.scale).max() <= monitor.tol_strain)
-        reason = monitor.check(x, final=final and held_ok)
+        reason = monitor.check(x, final=final and held_ok, again=checked)
+        checked = False
         if reason is not None:
-            return x, reason
+            return x, reason, r
         if not final and merit <= tol_merit:
-            return x, None
+            return x, None, r
         if stage_iterations is not None and done >= stage_iterations:
-            return x, STAGE_FAILED
+            return x, STAGE_FAILED, r
         if watchdog:
             watchdog = watchdog[:3] + (watchdog[3] + 1,)
             if _norm(r) < watchdog[2]:
@@ -559,10 +597,14 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 mu = max(mu, 1e-8)
                 watchdog = False
         done += 1
-        normal = band = G = None  # let the last factor and matrices go before the next are built
+        # The last factor's memory holds the next J J^T (no fresh band array, no page faults on it);
+        # let the rest of the last factor and matrices go before the next are built.
+        spare = getattr(normal.solver, "factor", None) if normal is not None else None
+        normal = band = G = None
         G = conditions.gradients(x)
         H = conditions.hold_gradients(x) if conditions.hold is not None else None
-        band = conditions.normal_matrix(G, 0.0)
+        band = conditions.normal_matrix(G, 0.0, out=spare)
+        spare = None
         held = held_blocks(conditions, G, H) if H else None
         for attempt in range(max_tries):
             if band is None:
@@ -592,12 +634,12 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 break
             mu = max(mu * 10.0, 1e-8)
             if mu_limit is not None and mu > mu_limit:
-                return x, STAGE_FAILED
+                return x, STAGE_FAILED, r
         else:
             # No damping made progress: at the precision floor or stuck.
             if monitor.last is not None and monitor.last <= monitor.tol_strain:
-                return x, CONVERGED
-            return x, STALLED if final else STAGE_FAILED
+                return x, CONVERGED, r
+            return x, STALLED if final else STAGE_FAILED, r
 
 
 def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0,  # noqa: C901
@@ -651,6 +693,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
+    r_done, last_converged = None, False  # the residual at x_done; whether the last stage reached the target
     if not problem.from_flat:
         largest, done, x_done = 0.0, 1.0, problem.start.copy()  # no path from a flat sheet: project the start
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
@@ -670,11 +713,12 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if hold is not None:
                 hold.targets = np.radians(angles * target)
             stages += 1
-            x_new, status = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
-                                    stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
+            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
+                                           stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
             if status is None:
-                done, x_done = target, x_new
+                done, x_done, r_done = target, x_new, r_new
                 if done >= 1.0:
+                    last_converged = True
                     break
                 increment = min(2.0 * increment, step_degrees / largest)
             elif status == STAGE_FAILED:
@@ -697,7 +741,11 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             monitor.on_target = True
             if hold is not None:
                 hold.targets = np.radians(angles)
-            x, reason = project(conditions, x, monitor, tol_merit=0.0, final=True, acceptance=acceptance)
+            # The polish starts where the stage that reached the target ended, with the same held
+            # targets: that stage's residual and its last check hold (not so after a failed stage).
+            known = r_done if last_converged else None
+            x, reason, _ = project(conditions, x, monitor, tol_merit=0.0, final=True, acceptance=acceptance,
+                                   r=known, checked=known is not None)
     if problem.fixed is None or not np.any(problem.fixed):
         x = align_rigidly(x, problem.start)
     message = ""

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import cross, dihedral
+from ..geometry import cross, dihedral, dihedral_columns, row_norms
 
 
 class PanelFlatness:
@@ -34,9 +34,9 @@ class PanelFlatness:
         self.order = np.where(self.swapped[:, None], [1, 0, 3, 2], [0, 1, 2, 3])
         self.corners = np.take_along_axis(self.cells, self.order, axis=1)
         a, b, c, d = (network.vertices_xyz[self.corners[:, k]] for k in range(4))
-        diagonal = np.linalg.norm(d - a, axis=1)
-        height_b = np.linalg.norm(cross(b - a, d - a), axis=1) / diagonal
-        height_c = np.linalg.norm(cross(c - a, d - a), axis=1) / diagonal
+        diagonal = row_norms(d - a)
+        height_b = row_norms(cross(b - a, d - a)) / diagonal
+        height_c = row_norms(cross(c - a, d - a)) / diagonal
         self.scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
         # Each corner's indices contiguous: numpy.take of rows from them is twice as fast as corners[:, k].
         self._corner = [np.ascontiguousarray(self.corners[:, k]) for k in range(4)]
@@ -47,6 +47,22 @@ class PanelFlatness:
     def residual(self, x):
         a, b, c, d = self._points(x)
         return dihedral(a, d, b, c, gradient=False)[0] * self.scale
+
+    def residual_columns(self, xt, part=slice(None)):
+        """:meth:`residual` (of cells ``part``) of positions given as (3, n) (the Newton solver's layout)."""
+        a, b, c, d = (np.take(xt, index[part], axis=1) for index in self._corner)
+        angle = dihedral_columns(a, d, b, c, gradient=False)[0]
+        angle *= self.scale[part]
+        return angle
+
+    def gradient_columns(self, xt, part=slice(None)):
+        """d residual / d (a, b, c, d) (of cells ``part``) in the order of ``corners``: four (3, cells) float."""
+        a, b, c, d = (np.take(xt, index[part], axis=1) for index in self._corner)
+        _, hinge = dihedral_columns(a, d, b, c, gradient=True)
+        scale = self.scale[part]
+        for g in hinge:
+            g *= scale
+        return hinge
 
     def gradient_blocks(self, x):
         """(cells, 12) float: d residual / d (a, b, c, d) of each cell, in the order of ``cells``."""

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import dot_columns
+
 
 class SpringLengths:
     """Length conditions of springs ``edges_vertices`` with ``edges_restlength``.
@@ -55,11 +57,14 @@ class SpringLengths:
         vec, length = (self.vectors(x), None) if vectors is None else vectors
         if length is None:
             length = np.sqrt(np.einsum("ij,ij->i", vec, vec))
-        # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
         pull = np.multiply(vec.T, stiffness * (length - self.rest) / length, out=np.empty((3, len(vec))))
         del vec, length
+        return self.sum_pulls(len(x), pull)
+
+    def sum_pulls(self, n, pull):
+        """(n, 3) float: each spring's pull (3, m), along it, summed at its ends (see :meth:`forces`)."""
+        # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
         # bincount, not numpy.add.at: the same sums, an order of magnitude faster.
-        n = len(x)
         return np.column_stack([np.bincount(self._first, weights=pull[k], minlength=n)
                                 - np.bincount(self._second, weights=pull[k], minlength=n) for k in range(3)])
 
@@ -67,6 +72,24 @@ class SpringLengths:
         """(m,) float: (D^2 - d^2) / (2 d), a length that vanishes with D - d."""
         e = self.vectors(x)
         return (np.einsum("ij,ij->i", e, e) - self.rest**2) / (2.0 * self.rest)
+
+    def vectors_columns(self, xt, part=slice(None)):
+        """(3, m) float: second end minus first end, of positions given as (3, n) (one coordinate a row).
+
+        ``part``: a slice of the springs, to work a cache-sized piece at a time.
+        """
+        e = np.take(xt, self._second[part], axis=1)
+        e -= np.take(xt, self._first[part], axis=1)
+        return e
+
+    def residual_columns(self, xt, part=slice(None)):
+        """:meth:`residual` (of springs ``part``) of positions given as (3, n) (the Newton solver's layout)."""
+        e = self.vectors_columns(xt, part)
+        squared = dot_columns(e, e)
+        del e
+        rest = self.rest[part]
+        squared -= rest**2
+        return np.divide(squared, 2.0 * rest, out=squared)
 
     def gradient_blocks(self, x):
         """(m, 6) float: d residual / d (first end, second end)."""
