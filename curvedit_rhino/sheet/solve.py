@@ -203,6 +203,10 @@ class KKT:
     LDL^T factorisation in any symmetric order without pivoting: by QDLDL
     (``pip install "curvedit-rhino[sheet]"`` brings it) where installed, else by
     SuperLU in symmetric mode (2 to 2.5 times slower, docs/sheet_method.md).
+
+    ``reuse`` is a dict shared by a sequence of KKT matrices: where the next has the same sparsity
+    pattern as the last, QDLDL refactors the numbers only, in the same solver object, so a KKT built
+    with it is valid until the next one is built with the same dict.
     """
 
     def __init__(self, M, J, delta, ordering="MMD_AT_PLUS_A", factorizer="auto", reuse=None):
@@ -309,6 +313,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         Gauss-Newton steps of the thick sheet per stiffness, at most.
     sqp_hessian : {"exact", "gauss-newton"}
         The optimising steps' matrix: the Lagrangian's Hessian, or the bending's Gauss-Newton one.
+    reuse_analysis : bool
+        Keep QDLDL's ordering and symbolic analysis across the thick sheet's steps (their matrices
+        share one pattern); False analyses every matrix afresh (the same numbers, 1.2 to 1.3 times slower).
 
     Returns
     -------
