@@ -585,6 +585,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reason = None
     g_start = g_end = np.nan
     done = 0.0
+    phase = "thick"  # where a stop happened: the thick sheet, the restoration, or the least-bending steps
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if start is None and largest > 0:
             # A thick sheet first: the angle reached in steps at a soft stretching
@@ -610,13 +611,14 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         if reason is None:
             monitor.new_stage()
             stages += 1
+            phase = "restore"
             x_try, r_try, status, ok = restore(x)
             if status is not None:
                 reason = status
             elif not ok:
                 reason = STALLED
-                warnings.append("the exact conditions could not be restored from the thick sheet's form")
             else:
+                phase = "optimise"
                 x, r, reason, g_start, g_end = optimise(x_try, r_try, rtol_gradient, max_iterations)
                 done = 1.0
         x_done = x
@@ -634,13 +636,20 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                    f"{stages} continuation steps, "
                    f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
     elif reason in (MAX_SECONDS, MAX_ITERATIONS):
-        message = (f"not converged: stopped on {reason} with max strain {monitor.last:.3g}, projected gradient "
-                   f"{g_end:.3g} of {g_start:.3g}, at {100 * done:.3g}% of the angles")
+        where = {"thick": "in the thick sheet", "restore": "while restoring the lengths",
+                 "optimise": f"while lowering the bending (stationarity {stationarity:.2g}, {rtol_gradient:g} to "
+                             f"converge)"}[phase]
+        message = (f"not converged: stopped on {reason} {where}, max strain {monitor.last:.3g} "
+                   f"(tolerance {tol_strain:g})")
     elif reason == DIVERGED:
         message = f"diverged: the strain grew to {monitor.last:.3g}"
+    elif phase != "optimise":
+        # The thick sheet reached the angles but its form could not be brought onto the exact lengths.
+        message = (f"stalled: the lengths could not be restored from the thick sheet's form (max strain "
+                   f"{monitor.last:.3g}, tolerance {tol_strain:g})")
     else:
-        message = (f"stalled: no step lowers the bending further (stationarity {stationarity:.2g}), "
-                   f"max strain {monitor.last:.3g}, at {100 * done:.3g}% of the angles")
+        message = (f"stalled: no step lowers the bending further (stationarity {stationarity:.2g}, "
+                   f"{rtol_gradient:g} to converge), max strain {monitor.last:.3g}")
     history = np.array(monitor.history, dtype=float).reshape(-1, 2)
     return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason or STALLED, message=message,
                       iterations=stats["iterations"], history=history, gradient_start=g_start, gradient_end=g_end,
@@ -694,7 +703,7 @@ def solve_sheet(sheet, *, attempts=ATTEMPTS, max_seconds=60.0, **options):
     if len(plans) > 1:
         chosen.message += f" (attempt {index + 1} of {len(plans)}: {plans[index]})"
         if not chosen.converged:
-            chosen.message += f"; {len(results)} attempts stopped"
+            chosen.message += f"; {len(results)} attempt{'s' if len(results) != 1 else ''} stopped"
     chosen.iterations = sum(r.iterations for r in results)
     chosen.factor_seconds = sum(r.factor_seconds for r in results)
     chosen.history = history
