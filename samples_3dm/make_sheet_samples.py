@@ -1,6 +1,8 @@
 """Generate the sheet model's sample drawings in this folder.
 
-    python samples_3dm/make_sheet_samples.py
+    python samples_3dm/make_sheet_samples.py [SAMPLE ...]
+
+With sample names (``sheet_bean``), only those are written.
 
 Each drawing has closed polylines named ``outline`` (``outline.1``,
 ``outline.2`` for several pieces) and ``hole``, and creases named

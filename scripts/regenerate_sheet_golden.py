@@ -19,6 +19,9 @@ from sheet_golden_case import GOLDEN, fold_sheet_sample, sheet_samples  # noqa: 
 def main():
     GOLDEN.mkdir(exist_ok=True)
     only = set(sys.argv[1:])
+    unknown = sorted(only - {path.stem for path in sheet_samples()})
+    if unknown:
+        raise SystemExit(f"unknown sample {unknown[0]}: one of {', '.join(p.stem for p in sheet_samples())}")
     for path in sheet_samples():
         if only and path.stem not in only:
             continue

@@ -122,7 +122,7 @@ def concentration(result, share=0.02):
     return float(top.sum() / max(energy.sum(), 1e-300))
 
 
-def section_refinement(lines, quick, title, drawing, counts, picture=None, turns=False):
+def section_refinement(lines, title, drawing, counts, picture=None, turns=False):
     runs = [fold(drawing, c, max_seconds=400) for c in counts]
     h = [float(r.sheet.edges_restlength.mean()) for r in runs]
     bend = [r.max_bend for r in runs]
@@ -155,8 +155,8 @@ def section_refinement(lines, quick, title, drawing, counts, picture=None, turns
         # Two growths told apart by their misfit: a power of h, or a logarithm (a cone-like point's energy).
         slope, offset = np.polyfit(np.log(1.0 / np.asarray(h_ok)), energy, 1)
         log_misfit = float(np.max(np.abs(offset + slope * np.log(1.0 / np.asarray(h_ok)) - energy) / energy))
-        p_fit = np.polyfit(np.log(h_ok), np.log(energy), 1)
-        power_misfit = float(np.max(np.abs(np.exp(np.polyval(p_fit, np.log(h_ok))) - energy) / energy))
+        power = np.polyfit(np.log(h_ok), np.log(energy), 1)  # its slope is o_trend
+        power_misfit = float(np.max(np.abs(np.exp(np.polyval(power, np.log(h_ok))) - energy) / energy))
         verdict = (f"The bending energy rises on every refinement: it does not converge. Fitted, energy = "
                    f"{offset:.3g} + {slope:.3g} ln(1/h) (largest misfit {100 * log_misfit:.1f}%) or "
                    f"~ h^{o_trend:.2f} (largest misfit {100 * power_misfit:.1f}%).")
@@ -170,7 +170,7 @@ def section_refinement(lines, quick, title, drawing, counts, picture=None, turns
                    + ("The form converges. " if o_rms > 0.5 else "The form does not converge measurably. ")
                    + verdict), ""]
     if picture:
-        ends = [k for k in (ok[0], ok[-1])] if ok else []
+        ends = sorted({ok[0], ok[-1]}) if ok else []
         bending_picture(DOCS / picture, [runs[k] for k in ends], title)
         lines += [f"![{title}: where it bends]({picture})", ""]
     print("refinement done", title, flush=True)
@@ -191,15 +191,15 @@ def bending_picture(path, runs, title):
         flat = sheet.vertices_xyz[:, :2]
         segments = flat[sheet.edges_vertices[sheet.hinge_edge]]
         bends = sheet.hinge_bends
-        lines = LineCollection(segments[bends], array=angle[bends], cmap="magma_r", linewidths=0.9)
-        lines.set_clim(0.0, 15.0)
-        ax.add_collection(lines)
+        hinges = LineCollection(segments[bends], array=angle[bends], cmap="magma_r", linewidths=0.9)
+        hinges.set_clim(0.0, 15.0)
+        ax.add_collection(hinges)
         ax.add_collection(LineCollection(segments[~bends], colors="tab:blue", linewidths=1.8))
         ax.set_aspect("equal")
         ax.autoscale()
         ax.set_axis_off()
         ax.set_title(f"{len(r.faces_vertices)} triangles, bending {r.bending_energy:.3g}")
-    fig.colorbar(lines, ax=axes[0].tolist(), label="dihedral at a non-crease edge (deg; creases blue)", shrink=0.8)
+    fig.colorbar(hinges, ax=axes[0].tolist(), label="dihedral at a non-crease edge (deg; creases blue)", shrink=0.8)
     fig.suptitle(title)
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -212,9 +212,9 @@ def section_smoothness(lines, quick):
                "(`curvedit_rhino.anchor.align_rigidly`). The annulus is the same drawing turned about its "
                "centre, so which way its saddle faces is the start's choice: its fine form is read at the "
                "coarse points turned by the angle that brings the two closest."), ""]
-    section_refinement(lines, quick, "fig10-style strip, 60 degrees", sd.strip(),
+    section_refinement(lines, "fig10-style strip, 60 degrees", sd.strip(),
                        [150, 600, 2400] if quick else [150, 600, 2400, 9600])
-    section_refinement(lines, quick, "annulus, 1 crease, 40 degrees", sd.annulus(1),
+    section_refinement(lines, "annulus, 1 crease, 40 degrees", sd.annulus(1),
                        [600, 1200, 2400] if quick else [600, 1200, 2400, 4800],
                        picture="sheet_annulus_bending.png", turns=True)
 

@@ -86,6 +86,6 @@ def test_a_crease_around_a_disk_is_refused_per_segment_and_flagged_on_the_mean(t
     assert not (tmp_path / "a.3dm").exists()
     code, _, stderr = run_cli("fold", samples / "sheet_annulus_1crease.3dm", "-o", tmp_path / "b.3dm", *disk)
     assert code == 0, stderr
-    assert "warning: crease 1 closes around a region with no hole" in stderr
+    assert "warning: crease 1: closes around a region with no hole" in stderr
     _, objects = written(tmp_path / "b.3dm")
     assert any("no hole" in (o.Attributes.GetUserString("curvedit.warnings") or "") for o in objects)

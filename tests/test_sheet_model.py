@@ -253,8 +253,9 @@ def test_superlu_and_qdldl_give_the_same_fold():
 
 
 def test_kept_symbolic_analysis_gives_the_same_fold_and_refuses_another_pattern():
-    """QDLDL's ordering kept across the thick sheet's steps: the same form to the last bit; and a KKT
-    matrix of another pattern is factored afresh, not by the kept analysis."""
+    """QDLDL's ordering kept across the thick sheet's steps: the same form, bit for bit (the same numbers
+    are factored in the same order); a matrix of another pattern is analysed afresh; and a zero pivot,
+    which QDLDL's update does not report, still raises."""
     pytest.importorskip("qdldl")
     import scipy.sparse
 
@@ -262,16 +263,31 @@ def test_kept_symbolic_analysis_gives_the_same_fold_and_refuses_another_pattern(
 
     forms = [fold(sd.annulus(1), 300, max_seconds=30, reuse_analysis=r) for r in (False, True)]
     assert all(f.converged for f in forms)
-    assert np.array_equal(forms[0].folded, forms[1].folded)
+    assert np.array_equal(forms[0].folded, forms[1].folded)  # bitwise is the claim
     rng = np.random.default_rng(3)
     kept = {}
-    for density in (0.05, 0.2):  # two patterns in turn, through one kept analysis
-        J = scipy.sparse.random(8, 20, density=density, random_state=rng, format="csr")
-        M = scipy.sparse.identity(20, format="csr") * 2.0
-        kkt = KKT(M, J, 1e-3, factorizer="qdldl", reuse=kept)
+    M = scipy.sparse.identity(20, format="csr") * 2.0
+    J = scipy.sparse.random(8, 20, density=0.2, random_state=rng, format="csr")
+    moved = J.tocoo()
+    moved = scipy.sparse.csr_matrix((moved.data, (moved.row, (moved.col + 1) % 20)), shape=J.shape)
+    solvers = []
+    for jacobian, reused in ((J, False), (J * 3.0, True), (moved, False)):  # same nnz, another pattern last
+        kkt = KKT(M, jacobian, 1e-3, factorizer="qdldl", reuse=kept)
+        assert kkt.kept == reused
+        solvers.append(kept["solver"])
         g, c = rng.standard_normal(20), rng.standard_normal(8)
         dx, y = kkt.solve(g, c)
-        assert np.abs(M @ dx + J.T @ y + g).max() < 1e-10 and np.abs(J @ dx - 1e-3 * y + c).max() < 1e-10
+        assert np.abs(M @ dx + jacobian.T @ y + g).max() < 1e-10
+        assert np.abs(jacobian @ dx - 1e-3 * y + c).max() < 1e-10
+    assert solvers[1] is solvers[0] and solvers[2] is not solvers[1]
+    # [[1, 1], [1, 1]] through the kept analysis of [[1, 1], [1, -1]]: a zero pivot, reported on solving.
+    one = scipy.sparse.csr_matrix(np.ones((1, 1)))
+    zero_pivot = {}
+    KKT(one, one, 1.0, factorizer="qdldl", reuse=zero_pivot)
+    singular = KKT(one, one, -1.0, factorizer="qdldl", reuse=zero_pivot)
+    assert singular.kept
+    with pytest.raises(RuntimeError):
+        singular.solve(np.ones(1), np.zeros(1))  # [-1, 0] is not in the range of [[1, 1], [1, 1]]
 
 
 def disk(drawing):
@@ -279,27 +295,37 @@ def disk(drawing):
     return dict(drawing, holes=[])
 
 
-def test_creases_that_alone_bound_a_disk_are_found():
-    from curvedit_rhino.sheet import build_flat_mesh, build_sheet, fit_drawing_plane
+def sheet_of(d, triangles=300):
+    """The sheet fold_sheet would solve for drawing d (free seams where pieces touch)."""
+    from curvedit_rhino.sheet import _seam_edges, build_flat_mesh, build_sheet, fit_drawing_plane
     from curvedit_rhino.sheet.triangulate import _as_polylines
 
-    def sheet_of(d):
-        outlines, holes, creases = (_as_polylines(d[k], k) for k in ("outlines", "holes", "creases"))
-        plane, tol = fit_drawing_plane(outlines, holes, creases, None)
-        mesh = build_flat_mesh(outlines, holes, creases, plane, tol, triangles=300)
-        return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, d["angles"],
-                           crease_closed=mesh.crease_closed)
+    outlines, holes, creases = (_as_polylines(d[k], k) for k in ("outlines", "holes", "creases"))
+    plane, tol = fit_drawing_plane(outlines, holes, creases, None)
+    mesh = build_flat_mesh(outlines, holes, creases, plane, tol, triangles=triangles)
+    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, d["angles"],
+                       crease_closed=mesh.crease_closed, free_seams=_seam_edges(mesh))
 
+
+def test_creases_that_alone_bound_a_disk_are_found():
     assert sheet_of(sd.annulus(1)).disk_creases() == []
     assert sheet_of(disk(sd.annulus(1))).disk_creases() == [0]
     # Two circles and no hole: only the inner one bounds a disk; the band between them is an annulus.
     assert sheet_of(disk(sd.annulus(2))).disk_creases() == [0]
     assert sheet_of(sd.fan()).disk_creases() == []
+    # A second piece fills the hole: the seam between the pieces is a free hinge, where rulings may end.
+    filled = {"outlines": [sd.circle(3.0), sd.circle(1.0)], "holes": [sd.circle(1.0)],
+              "creases": [sd.circle(2.0)], "angles": [30.0]}
+    assert sheet_of(filled).disk_creases() == []
 
 
 def test_a_crease_around_a_disk_cannot_hold_one_angle_at_every_edge():
     with pytest.raises(InputError, match=r"crease 1: closes around a region with no hole.*cannot hold 40 degrees"):
         fold(disk(sd.annulus(1)), 300, per_segment=True)
+    # Nor from a FOLD pattern, whose edges each hold their own angle (here the mean fold's, all above 1).
+    pattern = sheet_fold_document(fold(disk(sd.annulus(1)), 300))
+    with pytest.raises(InputError, match=r"crease 1: closes around a region with no hole"):
+        fold_fold_pattern(pattern)
 
 
 def test_a_crease_around_a_disk_that_never_folds_flat_is_flagged():
@@ -307,7 +333,7 @@ def test_a_crease_around_a_disk_that_never_folds_flat_is_flagged():
     # angle everywhere by bending at its own scale, and the result must say so.
     result = fold(disk(sd.annulus(1)), 600)
     assert result.converged and result.angle_min[0] > 1.0
-    assert any(w.startswith("crease 1 closes around a region with no hole") for w in result.warnings)
+    assert any(w.startswith("crease 1: closes around a region with no hole") for w in result.warnings)
     with_hole = fold(sd.annulus(1), 600)
     assert not any("no hole" in w for w in with_hole.warnings)
 

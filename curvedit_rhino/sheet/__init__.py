@@ -183,12 +183,7 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     seams = _seam_edges(mesh) if free_seams else None
     sheet = build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, values,
                         crease_closed=mesh.crease_closed, free_seams=seams, joins=mesh.joins)
-    disks = sheet.disk_creases()
-    if per_segment and disks:
-        k = disks[0]
-        raise InputError(f"crease {k + 1}: closes around a region with no hole, and a smooth sheet folds flat where "
-                         f"that region's rulings touch the crease, so it cannot hold {values[k]:g} degrees at every "
-                         f"edge (hold the mean angle, or cut a hole inside the crease)")
+    sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
     solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
                  max_seconds=max_seconds, max_iterations=max_iterations, perturbation=perturbation, seed=seed,
                  **solver_options)
@@ -233,13 +228,13 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
         means.append(float(np.sum(weight * values) / np.sum(weight)))
         requested.append(float(np.sum(weight * sheet.crease_targets[k]) / np.sum(weight)))
     warnings = list(solve.warnings)
-    for k in sheet.disk_creases():
+    for k in sheet.disk_creases() if solve.converged else ():
         # A smooth sheet reaches 0 degrees somewhere along such a crease (Sheet.disk_creases says why).
         least = float(np.abs(angles[sheet.crease_hinges(k)]).min())
         if least > DISK_FLAT_DEGREES:
-            warnings.append(f"crease {k + 1} closes around a region with no hole: a smooth sheet folds flat where "
-                            f"that region's rulings touch the crease, but this form folds it at least {least:.3g} "
-                            f"degrees everywhere, so the region bends at the mesh's scale (cut a hole inside the "
+            warnings.append(f"crease {k + 1}: closes around a region with no hole, and a smooth sheet folds flat where "
+                            f"that region's rulings touch the crease, but this form folds it {least:.3g} degrees or "
+                            f"more everywhere, so the region bends at the mesh's scale (cut a hole inside the "
                             f"crease for a smooth fold)")
     bends = angles[sheet.hinge_bends]
     strain = float(np.abs(sheet.springs.strains(x)).max())

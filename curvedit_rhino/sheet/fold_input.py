@@ -161,7 +161,10 @@ def fold_fold_pattern(source, *, tol_strain=1e-9, max_seconds=60.0, blas_threads
     from . import _run, make_result
     from .solve import solve_sheet
 
+    from . import DISK_FLAT_DEGREES
+
     sheet, plane, chains = sheet_from_fold(source)
     options.setdefault("per_segment", True)
+    sheet.refuse_unfoldable_disks(options["per_segment"], DISK_FLAT_DEGREES)
     solve = _run(solve_sheet, sheet, blas_threads, tol_strain=tol_strain, max_seconds=max_seconds, **options)
     return make_result(sheet, plane, solve, chains, with_rulings=rulings)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..geometry import dihedral
 from ..terms import SpringLengths
 
@@ -89,22 +90,25 @@ class Sheet:
         return self.edge_hinge[self.crease_edges[k]]
 
     def face_regions(self):
-        """(f,) int: the region of every face, the sheet cut along its creases (and only there)."""
+        """(f,) int: the region of every face: faces joined across the bending hinges only (not across the
+        creases, nor the free seams where pieces were joined)."""
         import scipy.sparse
         import scipy.sparse.csgraph
 
-        a, b = self.edges_faces[:, 0], self.edges_faces[:, 1]
-        across = (a >= 0) & (b >= 0) & (self.edges_crease < 0)
+        edges = self.hinge_edge[self.hinge_bends]
+        a, b = self.edges_faces[edges, 0], self.edges_faces[edges, 1]
         count = len(self.faces_vertices)
-        graph = scipy.sparse.coo_matrix((np.ones(int(across.sum())), (a[across], b[across])), shape=(count, count))
+        graph = scipy.sparse.coo_matrix((np.ones(len(edges)), (a, b)), shape=(count, count))
         return scipy.sparse.csgraph.connected_components(graph, directed=False)[1]
 
     def disk_creases(self):
-        """Creases that alone bound a region with no hole in it (nor the outline, nor another crease).
+        """Creases that are the whole boundary of a region: no border, seam or other crease bounds it.
 
-        Such a region's rulings run from the crease back to the crease, and where the outermost of
-        them touch it the crease's tangent is a ruling: there a smooth sheet must fold flat (its
-        normal curvature along the crease vanishes). With a hole inside, rulings can end on the hole.
+        Such a region is a disk, and its rulings run from the crease back to the crease. Nested, these
+        chords shrink either to a point, where the ruling is tangent to the crease, or onto a flat patch
+        beside it; either way the normal curvature along the crease vanishes there, and where the crease
+        is curved in the flat (its geodesic curvature not 0) a smooth sheet must fold flat at that point.
+        With a hole inside, rulings can end on the hole instead.
 
         Returns
         -------
@@ -112,17 +116,37 @@ class Sheet:
             Crease indices (0-based), in order.
         """
         region = self.face_regions()
-        border = -2
+        border, seam, bending = -2, -3, -1
         label = np.where(self.edges_assignment == "B", border, self.edges_crease)
-        bounding = label != -1
+        free_seam = self.hinge_edge[~self.hinge_bends]
+        label[free_seam[self.edges_crease[free_seam] < 0]] = seam
+        label[self.hinge_edge[self.hinge_bends]] = bending
+        bounding = label != bending
         faces = self.edges_faces[bounding]
         labels = np.repeat(label[bounding], 2)
         sides = faces.reshape(-1) >= 0
-        # Each region with the distinct things that bound it: the border, or a crease's index.
+        # Each region with the distinct things that bound it: the border, a seam, or a crease's index.
         pairs = np.unique(np.column_stack([region[faces.reshape(-1)[sides]], labels[sides]]), axis=0)
         kinds = np.bincount(pairs[:, 0], minlength=region.max() + 1 if len(region) else 0)
         alone = pairs[(kinds[pairs[:, 0]] == 1) & (pairs[:, 1] >= 0)]
         return sorted(int(k) for k in np.unique(alone[:, 1]))
+
+    def refuse_unfoldable_disks(self, per_segment, flat_degrees):
+        """InputError where a crease alone bounds a disk and every one of its edges is held away from flat.
+
+        A smooth sheet folds such a crease flat somewhere (:meth:`disk_creases`), so holding each edge
+        at more than ``flat_degrees`` (``per_segment``) has no smooth answer. A mean hold is left to
+        the solve, and the result warns where it never comes near flat.
+        """
+        if not per_segment:
+            return
+        for k in self.disk_creases():
+            targets = np.abs(np.asarray(self.crease_targets[k], dtype=float))
+            if targets.min() > flat_degrees:
+                raise InputError(f"crease {k + 1}: closes around a region with no hole, and a smooth sheet folds "
+                                 f"flat where that region's rulings touch the crease, so it cannot hold "
+                                 f"{targets.min():g} degrees or more at every edge (hold the mean angle, or cut a "
+                                 f"hole inside the crease)")
 
 
 def _valley_sign():

@@ -219,21 +219,22 @@ class KKT:
             raise ImportError("factorizer='qdldl' needs the qdldl package: pip install \"curvedit-rhino[sheet]\"")
         self.rows = J.shape[0]
         self.K = K
+        self._reuse = reuse
+        self.kept = False  # whether the factor came from a kept analysis (QDLDL's update)
         if qdldl is not None:
             solver = None
             if reuse is not None and reuse.get("solver") is not None and \
                     np.array_equal(reuse["indptr"], K.indptr) and np.array_equal(reuse["indices"], K.indices):
                 # The same pattern as the last factor's: its ordering and symbolic analysis are kept, and
                 # only the numbers are factored again (that factor is then no longer the last KKT's).
+                # QDLDL's update does not report a zero pivot: solve() checks its answer instead.
                 solver = reuse["solver"]
                 reuse["solver"] = None  # a failed update must not be reused
-                solver.update(K)  # RuntimeError at a zero pivot
+                solver.update(K)
+                self.kept = True
             if solver is None:
                 solver = qdldl.Solver(K)  # RuntimeError at a zero pivot
-            if reuse is not None:
-                reuse.update(solver=solver, indptr=K.indptr.copy(), indices=K.indices.copy())
-            self._solve = solver.solve
-            self._pivots = lambda: solver.factors()[1]
+            self._use(solver)
         else:
             import scipy.sparse.linalg
 
@@ -241,6 +242,12 @@ class KKT:
                                           options={"SymmetricMode": True})
             self._solve = lu.solve
             self._pivots = lambda: lu.U.diagonal()
+
+    def _use(self, solver):
+        self._solve = solver.solve
+        self._pivots = lambda: solver.factors()[1]
+        if self._reuse is not None:
+            self._reuse.update(solver=solver, indptr=self.K.indptr.copy(), indices=self.K.indices.copy())
 
     def inertia_ok(self):
         """Whether exactly ``rows(J)`` pivots are negative: M is then positive definite on J's null space
@@ -263,6 +270,14 @@ class KKT:
             if not np.all(np.isfinite(residual)) or float(np.abs(residual).max()) <= 1e-14 * norm:
                 break
             z = z + self._solve(residual)
+        if self.kept:
+            # A refactored factor with a zero pivot solves to a finite but wrong answer: where the answer
+            # is far off, the matrix is factored afresh, which raises RuntimeError at a zero pivot.
+            residual = rhs - self.K @ z
+            if not np.all(np.isfinite(residual)) or float(np.abs(residual).max()) > 1e-2 * norm:
+                self.kept = False
+                self._use(_qdldl().Solver(self.K))
+                return self.solve(g, c, refine=refine)
         return z[:self.nx], z[self.nx:]
 
 
