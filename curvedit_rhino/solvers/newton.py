@@ -472,13 +472,15 @@ def _norm(v):
     return math.sqrt(float(np.einsum("i,i", v, v)))
 
 
-def _corrected_step(conditions, normal, x, r, max_corrections, first=None):
+def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enough=0.0):
     """A Gauss-Newton step, then chord corrections with the same factor.
 
     The length conditions are quadratic and the flatness ones smooth: after a
     step the residual left is the curvature term, and a correction with the
     same factor removes most of it (the second-order correction of SQP).
-    The corrections go on while each at least halves the residual.
+    The corrections go on while each at least halves the residual, and stop
+    once the largest dimensionless residual is at most ``enough`` (what the
+    caller needs: each correction is a banded solve, J^T y and a residual).
 
     ``first``, optional: the plain step already taken, (trial, r_trial).
 
@@ -500,6 +502,8 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None):
         improving = norm < 0.5 * norm_current
         if norm < best_norm:
             best_x, best_r, best_norm = trial, r_trial, norm
+            if enough > 0.0 and float(np.abs(r_trial / conditions.length_scale).max()) <= enough:
+                break
         elif k > 0:
             break
         if k > 0 and not improving:
@@ -507,6 +511,10 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None):
         current, r_current, norm_current = trial, r_trial, norm
     return best_x, best_r
 
+
+#: On the target, chord corrections stop once the largest dimensionless
+#: residual is this fraction of the strain tolerance (:func:`project`).
+CORRECTIONS_MARGIN = 1e-2
 
 #: Internal: a continuation stage that did not converge fast; the step is cut.
 STAGE_FAILED = "stage_failed"
@@ -568,6 +576,10 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
     if r is None:
         r = conditions.residual(x)
     merit = float(np.abs(r / conditions.length_scale).max())
+    # Chord corrections stop once the residual is what this projection needs: an intermediate stage's
+    # tol_merit (the next stage starts from a refold of it), or on the target, well below the strain
+    # tolerance (the monitor, not this, decides convergence; a residual at 1e-2 of it leaves a margin).
+    enough = tol_merit if not (final or monitor.on_target) else CORRECTIONS_MARGIN * monitor.tol_strain
     mu = 0.0
     done = 0
     # None: no unchecked step pending; (x, r, norm, iterations) where they began;
@@ -620,7 +632,7 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
             if mu == 0.0 and watchdog is not False:
                 plain = x + normal.step(r)
                 first = (plain, conditions.residual(plain))
-            trial, r_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first)
+            trial, r_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first, enough=enough)
             if (trial is None and first is not None and np.all(np.isfinite(first[1]))
                     and float(np.abs(first[1] / conditions.length_scale).max()) < WATCHDOG_MERIT):
                 # The residual rose: take the step unchecked, the watchdog keeps count.
