@@ -140,7 +140,7 @@ def _vertex_tangents_at(points, vertices):
     return tangents
 
 
-def closest_points_on_polyline(polyline, queries, window=4):
+def closest_points_on_polyline(polyline, queries, window=4, near_fraction=None):
     """Closest points on a polyline and the unit tangent there.
 
     The nearest vertex of a coarse subsample (every m-th, about 2000 in all)
@@ -162,6 +162,12 @@ def closest_points_on_polyline(polyline, queries, window=4):
     polyline : (n, 3) float, n >= 2
     queries : (q, 3) float
     window : int
+    near_fraction : (q,) float, optional
+        Where along the polyline, as a fraction of its length, each closest
+        point is expected (a continuation's last answer): the global coarse
+        search is skipped and the descent starts there, within
+        :data:`NEAR_REACH` vertices of it (a closest point further away is
+        not found; a nearer local one is).
 
     Returns
     -------
@@ -177,10 +183,15 @@ def closest_points_on_polyline(polyline, queries, window=4):
     seg_start, seg_vec = polyline[:-1], np.diff(polyline, axis=0)
     seg_len2 = np.einsum("ij,ij->i", seg_vec, seg_vec)
     nseg = len(seg_vec)
-    step = max(1, int(np.ceil(len(polyline) / 2000)))
-    coarse = np.append(np.arange(0, len(polyline), step), len(polyline) - 1)
-    nearest = coarse[_nearest_vertex(polyline[coarse], queries)]
-    stride = step
+    if near_fraction is None:
+        step = max(1, int(np.ceil(len(polyline) / 2000)))
+        coarse = np.append(np.arange(0, len(polyline), step), len(polyline) - 1)
+        nearest = coarse[_nearest_vertex(polyline[coarse], queries)]
+        stride = step
+    else:
+        along = arc_lengths(polyline)
+        nearest = np.clip(np.searchsorted(along, np.asarray(near_fraction) * along[-1]), 0, len(polyline) - 1)
+        stride = min(NEAR_REACH, len(polyline))
     while stride > 1:
         finer = max(1, stride // 8)
         offsets = np.arange(-stride, stride + 1, finer)
@@ -204,6 +215,10 @@ def closest_points_on_polyline(polyline, queries, window=4):
     tangents /= row_norms(tangents)[:, None]
     return points, tangents, s[best_seg] + best_t * (s[best_seg + 1] - s[best_seg])
 
+
+#: How far, in vertices, :func:`closest_points_on_polyline` looks from an
+#: expected closest point (``near_fraction``).
+NEAR_REACH = 64
 
 #: Query-vertex distances computed by brute force at most; above, a k-d tree
 #: (scipy.spatial, whose import a small fold does without).

@@ -41,7 +41,7 @@ def refold(network, positions, angles_deg):
     return _rotate_beyond(network, positions, angles_deg, lambda fold_row: grid[fold_row])
 
 
-def flat_feet(network, fold_row):
+def flat_feet(network, fold_row, fractions=False):
     """Closest points on a flat fold curve of the flat particles beyond it.
 
     The same on every fold of the same network, so kept in
@@ -55,18 +55,21 @@ def flat_feet(network, fold_row):
     sign : (k,) float
         +1 where a positive rotation about ``tangent`` lifts the particle
         towards ``network.normal``, else -1.
+    fraction : (k,) float, with ``fractions=True``
+        Where ``foot`` lies along the fold curve, as a fraction of its length.
     """
     flat, curve = network.vertices_xyz, network.fold_curves[fold_row - 1]
     cached = network.flat_feet.get(fold_row)
     if cached is not None and cached[0] is flat and cached[1] is curve:
-        return cached[2]
+        return cached[2] + (cached[3],) if fractions else cached[2]
     flat_beyond = network.rows()[fold_row + 1:].reshape(-1, 3)
-    foot, tangent, _ = geometry.closest_points_on_polyline(curve, flat_beyond)
+    foot, tangent, along = geometry.closest_points_on_polyline(curve, flat_beyond)
     # Which way lifts towards the normal is decided on the flat sheet.
     lift = np.einsum("ij,j->i", geometry.cross(tangent, flat_beyond - foot), network.normal)
     found = (foot, tangent, np.where(lift >= 0, 1.0, -1.0))
-    network.flat_feet[fold_row] = (flat, curve, found)
-    return found
+    fraction = along / max(float(geometry.arc_lengths(curve)[-1]), 1e-300)
+    network.flat_feet[fold_row] = (flat, curve, found, fraction)
+    return found + (fraction,) if fractions else found
 
 
 def _rotate_beyond(network, positions, angles_deg, axis_polyline):
@@ -79,12 +82,15 @@ def _rotate_beyond(network, positions, angles_deg, axis_polyline):
         if angle == 0:
             continue
         beyond = slice(fold_row + 1, rows)
-        flat_foot, flat_tangent, sign = flat_feet(network, fold_row)
+        flat_foot, flat_tangent, sign, fraction = flat_feet(network, fold_row, fractions=True)
         moving = out[beyond].reshape(-1, 3)
         if axis_polyline is None:
             foot, tangent = flat_foot, flat_tangent
         else:
-            foot, tangent, _ = geometry.closest_points_on_polyline(axis_polyline(fold_row), moving)
+            # An isometric fold keeps arc lengths along its crease: each particle's closest point on the
+            # folded fold row is sought near where its flat one lies along the flat fold curve.
+            foot, tangent, _ = geometry.closest_points_on_polyline(axis_polyline(fold_row), moving,
+                                                                   near_fraction=fraction)
         rotated = geometry.rotate_about_axes(moving, foot, tangent, sign * np.radians(angle))
         out[beyond] = rotated.reshape(rows - fold_row - 1, columns, 3)
     return out.reshape(-1, 3)
