@@ -514,7 +514,7 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
 
 #: On the target, chord corrections stop once the largest dimensionless
 #: residual is this fraction of the strain tolerance (:func:`project`).
-CORRECTIONS_MARGIN = 1e-2
+CORRECTIONS_MARGIN = 0.1
 
 #: Internal: a continuation stage that did not converge fast; the step is cut.
 STAGE_FAILED = "stage_failed"
