@@ -35,7 +35,6 @@ class SpringLengths:
         # (int32 when it holds them: half the memory, and numpy.take is as fast.)
         index = np.int32 if len(self.edges) and self.edges.max() < 2**31 - 1 else np.int64
         self._first, self._second = (np.ascontiguousarray(end, dtype=index) for end in self.edges.reshape(-1, 2).T)
-        self._ends_intp = None  # the ends as numpy.intp, for bincount (:meth:`sum_pulls`), made when first needed
 
     def vectors(self, x):
         """(m, 3) float: second end minus first end."""
@@ -65,13 +64,9 @@ class SpringLengths:
     def sum_pulls(self, n, pull):
         """(n, 3) float: each spring's pull (3, m), along it, summed at its ends (see :meth:`forces`)."""
         # (3, m) in rows of its own: bincount then reads its weights in place instead of copying each.
-        # bincount, not numpy.add.at: the same sums, an order of magnitude faster. Its indices as
-        # numpy.intp, kept: given int32, bincount casts them into a fresh array on every call (3x slower).
-        if self._ends_intp is None:
-            self._ends_intp = tuple(np.asarray(end, dtype=np.intp) for end in (self._first, self._second))
-        first, second = self._ends_intp
-        return np.column_stack([np.bincount(first, weights=pull[k], minlength=n)
-                                - np.bincount(second, weights=pull[k], minlength=n) for k in range(3)])
+        # bincount, not numpy.add.at: the same sums, an order of magnitude faster.
+        return np.column_stack([np.bincount(self._first, weights=pull[k], minlength=n)
+                                - np.bincount(self._second, weights=pull[k], minlength=n) for k in range(3)])
 
     def residual(self, x):
         """(m,) float: (D^2 - d^2) / (2 d), a length that vanishes with D - d."""
