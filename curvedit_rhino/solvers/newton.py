@@ -578,7 +578,7 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
     merit = float(np.abs(r / conditions.length_scale).max())
     # Chord corrections stop once the residual is what this projection needs: an intermediate stage's
     # tol_merit (the next stage starts from a refold of it), or on the target, well below the strain
-    # tolerance (the monitor, not this, decides convergence; a residual at 1e-2 of it leaves a margin).
+    # tolerance (the monitor, not this, decides convergence; a residual at a tenth of it leaves a margin).
     enough = tol_merit if not (final or monitor.on_target) else CORRECTIONS_MARGIN * monitor.tol_strain
     mu = 0.0
     done = 0
