@@ -512,6 +512,14 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
     return best_x, best_r
 
 
+#: An intermediate continuation stage ends once its largest dimensionless
+#: residual is below this: it is only the start of the next stage's refold,
+#: which begins near a residual of 1 anyway. (1e-6 before, its last
+#: corrections going on to 4e-10: at 20,000 divisions the first stage now
+#: takes 3 banded solves fewer; the samples' final forms moved by at most
+#: 2.5e-8 of their size. 1e-3 saves one more and moves them 1.6e-7.)
+STAGE_TOL_MERIT = 1e-4
+
 #: On the target, chord corrections stop once the largest dimensionless
 #: residual is this fraction of the strain tolerance (:func:`project`).
 CORRECTIONS_MARGIN = 0.1
@@ -725,7 +733,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if hold is not None:
                 hold.targets = np.radians(angles * target)
             stages += 1
-            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=1e-6, final=False,
+            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=STAGE_TOL_MERIT, final=False,
                                            stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
             if status is None:
                 done, x_done, r_done = target, x_new, r_new
