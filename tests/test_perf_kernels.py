@@ -114,3 +114,66 @@ def test_monitor_check_again_reuses_the_last_measures(folded):
     assert [d[2:] for d in fresh.detail] == [d[2:] for d in reused.detail]
     strain = result.network.springs.strains(x)
     assert fresh.history[-1][1] == pytest.approx(np.abs(strain).max(), rel=1e-12)
+
+
+def test_closest_points_from_an_expected_place_are_the_global_ones(monkeypatch):
+    # A curved fold row (an S in 3-D) and particles beside it, as a refold meets them.
+    s = np.linspace(0.0, 1.0, 3001)
+    row = np.column_stack([40.0 * s, 4.0 * np.sin(2 * np.pi * s), 2.0 * np.cos(3 * np.pi * s)])
+    rng = np.random.default_rng(5)
+    at = np.sort(rng.uniform(0.0, 1.0, 2000))
+    base, tangent, _ = geometry.closest_points_on_polyline(row, np.column_stack([40.0 * at, 4.0 * np.sin(2 * np.pi * at),
+                                                                                  2.0 * np.cos(3 * np.pi * at)]))
+    normal = geometry.cross(tangent, np.array([0.0, 0.0, 1.0]))
+    queries = base + 0.3 * normal / geometry.row_norms(normal)[:, None]
+    found = geometry.closest_points_on_polyline(row, queries)
+    # Expected places off by up to 40 vertices (a fold's arc lengths are only kept approximately).
+    hint = np.clip(at + rng.integers(-40, 41, len(at)) / 3000.0, 0.0, 1.0)
+
+    def no_global_search(*args, **kwargs):
+        raise AssertionError("the global coarse search ran")
+
+    monkeypatch.setattr(geometry, "_nearest_vertex", no_global_search)
+    near = geometry.closest_points_on_polyline(row, queries, near_fraction=hint)
+    for a, b in zip(found, near):
+        assert np.allclose(a, b, rtol=0.0, atol=1e-12)
+
+
+def test_refold_finds_the_axes_of_a_global_search(folded, monkeypatch):
+    from curvedit_rhino import rotation
+
+    result, x = folded
+    network = result.network
+    near = rotation.refold(network, x, [5.0])
+    plain = geometry.closest_points_on_polyline
+    monkeypatch.setattr(geometry, "closest_points_on_polyline",
+                        lambda polyline, queries, window=4, near_fraction=None: plain(polyline, queries, window))
+    assert np.allclose(rotation.refold(network, x, [5.0]), near, rtol=0.0, atol=1e-12)
+    fraction = rotation.flat_feet(network, network.fold_rows[0], fractions=True)[3]
+    assert np.all((fraction >= 0.0) & (fraction <= 1.0)) and np.all(np.diff(fraction[:network.grid_shape[1]]) >= 0)
+
+
+def test_an_intermediate_stage_ends_at_its_tolerance_the_target_goes_on(folded, monkeypatch):
+    # The chord corrections stop once the projection has what it needs, and no sooner.
+    result, _ = folded
+    merits = []
+    plain = newton._corrected_step
+
+    def recorded(conditions, normal, x, r, max_corrections, first=None, enough=0.0):
+        out = plain(conditions, normal, x, r, max_corrections, first=first, enough=enough)
+        merits.append((enough, float(np.abs(out[1] / conditions.length_scale).max())))
+        return out
+
+    monkeypatch.setattr(newton, "_corrected_step", recorded)
+    from curvedit_rhino.solvers.problem import FoldProblem
+    from curvedit_rhino import rotation
+
+    network = result.network
+    problem = FoldProblem(network=network, start=rotation.fold_start(network, result.angles), angles=result.angles)
+    solved = newton.solve(problem, tol_strain=1e-9, max_iterations=100, max_seconds=60)
+    assert solved.converged and solved.history[-1, 1] <= 1e-9
+    intermediate = [m for enough, m in merits if enough == newton.STAGE_TOL_MERIT]
+    on_target = [m for enough, m in merits if enough == newton.CORRECTIONS_MARGIN * 1e-9]
+    assert intermediate and on_target
+    assert intermediate[-1] <= newton.STAGE_TOL_MERIT and intermediate[-1] > 1e-9  # stopped well before the floor
+    assert on_target[-1] <= 1e-9
