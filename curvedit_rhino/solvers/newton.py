@@ -519,6 +519,8 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
 #: takes 3 banded solves fewer; the samples' final forms moved by at most
 #: 2.5e-8 of their size. 1e-3 saves one more and moves them 1.6e-7.)
 STAGE_TOL_MERIT = 1e-4
+#: The stage tolerance before, kept with ``acceptance="residual"`` (the benchmarks' former solver).
+FORMER_STAGE_TOL_MERIT = 1e-6
 
 #: On the target, chord corrections stop once the largest dimensionless
 #: residual is this fraction of the strain tolerance (:func:`project`).
@@ -588,6 +590,8 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
     # tol_merit (the next stage starts from a refold of it), or on the target, well below the strain
     # tolerance (the monitor, not this, decides convergence; a residual at a tenth of it leaves a margin).
     enough = tol_merit if not (final or monitor.on_target) else CORRECTIONS_MARGIN * monitor.tol_strain
+    if acceptance == "residual":
+        enough = 0.0  # the former rule as it was (the benchmarks' "former"): every correction that halves
     mu = 0.0
     done = 0
     # None: no unchecked step pending; (x, r, norm, iterations) where they began;
@@ -719,6 +723,8 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
     stages = cuts = 0
     reason = None
+    # The former acceptance keeps the former stage tolerance too: it stands for the former solver.
+    stage_tol_merit = STAGE_TOL_MERIT if acceptance == "watchdog" else FORMER_STAGE_TOL_MERIT
     # Small solves run BLAS on one thread: on shared cores a thread pool stalls them.
     with blas_threads_for(3 * len(network.vertices_xyz)), np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         while largest > 0:
@@ -733,7 +739,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if hold is not None:
                 hold.targets = np.radians(angles * target)
             stages += 1
-            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=STAGE_TOL_MERIT, final=False,
+            x_new, status, r_new = project(conditions, trial, monitor, tol_merit=stage_tol_merit, final=False,
                                            stage_iterations=stage_iterations, mu_limit=1e-2, acceptance=acceptance)
             if status is None:
                 done, x_done, r_done = target, x_new, r_new
