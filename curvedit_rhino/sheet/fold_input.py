@@ -158,10 +158,8 @@ def fold_fold_pattern(source, *, tol_strain=1e-9, max_seconds=60.0, blas_threads
     -------
     SheetResult
     """
-    from . import _run, make_result
+    from . import DISK_FLAT_DEGREES, _run, make_result
     from .solve import solve_sheet
-
-    from . import DISK_FLAT_DEGREES
 
     sheet, plane, chains = sheet_from_fold(source)
     options.setdefault("per_segment", True)

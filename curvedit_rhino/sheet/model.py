@@ -116,18 +116,18 @@ class Sheet:
             Crease indices (0-based), in order.
         """
         region = self.face_regions()
+        # Every edge's label: a crease's index, the border, a free seam, or a bending edge (bounds nothing).
         border, seam, bending = -2, -3, -1
         label = np.where(self.edges_assignment == "B", border, self.edges_crease)
         free_seam = self.hinge_edge[~self.hinge_bends]
         label[free_seam[self.edges_crease[free_seam] < 0]] = seam
-        label[self.hinge_edge[self.hinge_bends]] = bending
         bounding = label != bending
         faces = self.edges_faces[bounding]
         labels = np.repeat(label[bounding], 2)
         sides = faces.reshape(-1) >= 0
         # Each region with the distinct things that bound it: the border, a seam, or a crease's index.
         pairs = np.unique(np.column_stack([region[faces.reshape(-1)[sides]], labels[sides]]), axis=0)
-        kinds = np.bincount(pairs[:, 0], minlength=region.max() + 1 if len(region) else 0)
+        kinds = np.bincount(pairs[:, 0])
         alone = pairs[(kinds[pairs[:, 0]] == 1) & (pairs[:, 1] >= 0)]
         return sorted(int(k) for k in np.unique(alone[:, 1]))
 

@@ -348,7 +348,6 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     rng = np.random.default_rng(seed)
     largest = max((float(np.abs(t).max()) for t in sheet.crease_targets if len(t)), default=0.0)
     stats = {"iterations": 0, "factor_seconds": 0.0}
-    warnings = []
     kkt_scale = {}
     progress = {"stationarity": np.nan}  # the last SQP step's Lagrangian gradient against the bending's
     mean_edge = float(sheet.edges_restlength.mean())
@@ -599,7 +598,6 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     stages = 0
     reason = None
     g_start = g_end = np.nan
-    done = 0.0
     phase = "thick"  # where a stop happened: the thick sheet, the restoration, or the least-bending steps
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if start is None and largest > 0:
@@ -635,14 +633,12 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             else:
                 phase = "optimise"
                 x, r, reason, g_start, g_end = optimise(x_try, r_try, rtol_gradient, max_iterations)
-                done = 1.0
-        x_done = x
-    x = x_done
     final_reason = monitor.check(x, final=reason == CONVERGED)
     if reason == CONVERGED and final_reason != CONVERGED:
         reason = STALLED if final_reason is None else final_reason
     r = conditions.residual(x)
-    reached = done if reason == CONVERGED or feasible(r) else 0.0
+    # The angles are reached once the exact conditions were restored at them (the least-bending phase).
+    reached = 1.0 if phase == "optimise" and (reason == CONVERGED or feasible(r)) else 0.0
     stationarity = progress["stationarity"]
     if reason == CONVERGED:
         message = (f"converged: max strain {monitor.last:.3g} (tolerance {tol_strain:g}), "
@@ -669,7 +665,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason or STALLED, message=message,
                       iterations=stats["iterations"], history=history, gradient_start=g_start, gradient_end=g_end,
                       stationarity=stationarity, stages=stages, reached=reached,
-                      factor_seconds=stats["factor_seconds"], warnings=warnings)
+                      factor_seconds=stats["factor_seconds"])
 
 
 #: The thick sheet's ladders tried in turn until one converges (measured on the test drawings,

@@ -717,7 +717,7 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
     done, x_done = 0.0, network.vertices_xyz.copy()
-    r_done, last_converged = None, False  # the residual at x_done; whether the last stage reached the target
+    r_done = None  # the residual at x_done, where a stage ended on its tolerance
     if not problem.from_flat:
         largest, done, x_done = 0.0, 1.0, problem.start.copy()  # no path from a flat sheet: project the start
     increment = min(1.0, step_degrees / largest) if largest > 0 else 1.0
@@ -744,7 +744,6 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if status is None:
                 done, x_done, r_done = target, x_new, r_new
                 if done >= 1.0:
-                    last_converged = True
                     break
                 increment = min(2.0 * increment, step_degrees / largest)
             elif status == STAGE_FAILED:
@@ -768,8 +767,9 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
             if hold is not None:
                 hold.targets = np.radians(angles)
             # The polish starts where the stage that reached the target ended, with the same held
-            # targets: that stage's residual and its last check hold (not so after a failed stage).
-            known = r_done if last_converged else None
+            # targets: that stage's residual and its last check hold (not so after a failed stage, nor
+            # without a path from the flat sheet, where no stage ran).
+            known = r_done if done >= 1.0 else None
             x, reason, _ = project(conditions, x, monitor, tol_merit=0.0, final=True, acceptance=acceptance,
                                    r=known, checked=known is not None)
     if problem.fixed is None or not np.any(problem.fixed):
