@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..solvers.monitor import Monitor
-from ..solvers.stops import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
+from ..solvers.stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
 from ..terms import HingeBending, SheetCreaseHold, SpringLengths
 from .curvature import SheetCurvature
 from . import linalg
@@ -337,7 +337,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
                 mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact",
-                reuse_analysis=True):
+                reuse_analysis=True, early_finish=None, early_strain=1e-4, early_steps=12):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -377,6 +377,14 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reuse_analysis : bool
         Keep QDLDL's ordering and symbolic analysis across the thick sheet's steps (their matrices
         share one pattern); False analyses every matrix afresh (the same numbers, 1.2 to 1.3 times slower).
+    early_finish : sequence of float, optional
+        Stiffnesses of the ladder from which the thick sheet's form is tried early: once a rung at or
+        above the next of them leaves the strain at most ``early_strain``, restoration and the
+        least-bending steps run from it (at most ``early_steps`` steps each). Where they converge that is
+        the answer; where not, the ladder goes on from the saved form, to the same answer as without the
+        try. None (or empty) climbs the whole ladder.
+    early_strain : float
+    early_steps : int
 
     Returns
     -------
@@ -641,6 +649,29 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 break
         return x, None
 
+    def finish_early(x):
+        """Restoration and least bending from a thick sheet still on the ladder: (stop, finished).
+
+        ``stop`` is a stop for the whole solve (time, iterations, cancelled) or None; ``finished`` is
+        (x, r, CONVERGED, gradient start, gradient end) where the SQP converged within ``early_steps``
+        steps, else None, and then the solver's state is as it was, so the ladder goes on from ``x``
+        exactly as it would have without this try (only the try's iterations are spent).
+        """
+        monitor.new_stage()
+        x_try, r_try, status, ok = restore(x, max_steps=early_steps)
+        if status is None and ok:
+            x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps)
+            if status == CONVERGED:
+                return None, (x_try, r_try, status, g_first, g_last)
+        if status in (MAX_SECONDS, CANCELLED) or (status == MAX_ITERATIONS
+                                                  and monitor.iteration >= monitor.max_iterations):
+            return status, None
+        # Back on the ladder: what the try changed is put back.
+        sqp_shift[0] = 0.0
+        progress["stationarity"] = np.nan
+        monitor.new_stage()
+        return None, None
+
     x = flat.copy() if start is None else np.asarray(start, dtype=float).copy()
     if start is None:
         x[:, 2] += perturbation * size * rng.standard_normal(len(x))
@@ -648,6 +679,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reason = None
     g_start = g_end = np.nan
     phase = "thick"  # where a stop happened: the thick sheet, the restoration, or the least-bending steps
+    early = None  # an early finish that converged: (x, r, reason, gradient start, gradient end, mu)
+    early_mu = None
+    early_finish = tuple(sorted(early_finish or ()))
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if start is None and largest > 0:
             # A thick sheet first: the angle reached in steps at a soft stretching
@@ -662,15 +696,34 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 if reason is not None:
                     break
             mu = mu_start
+            early_tries = len(early_finish)
+
+            def ladder_goes_on(x):
+                return mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain)
+
             # Stiffen until the lengths nearly hold (or mu_end): in flat regions the
             # exact conditions are rank deficient and Gauss-Newton on them alone
             # cannot remove a strain that only bending out of the plane relieves.
-            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain):
+            while reason is None and ladder_goes_on(x):
                 mu *= mu_factor
                 monitor.new_stage()
                 x, reason = soften(x, mu, max_steps=thick_steps)
+                if reason is None and early_tries and mu >= early_finish[len(early_finish) - early_tries] \
+                        and ladder_goes_on(x) and monitor.max_strain(x) <= early_strain:
+                    early_tries -= 1
+                    stop, finished = finish_early(x)
+                    if stop is not None:
+                        reason = stop
+                        break
+                    if finished is not None:
+                        early = finished + (mu,)
+                        break
         conditions.hold.set_targets(_targets(sheet, 1.0))
-        if reason is None:
+        if early is not None:
+            stages += 1
+            phase = "optimise"
+            x, r, reason, g_start, g_end, early_mu = early
+        elif reason is None:
             monitor.new_stage()
             stages += 1
             phase = "restore"
@@ -694,7 +747,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                    f"bending {bending.energy(x):.4g}, "
                    f"stationarity {stationarity:.2g} (the Lagrangian's gradient against the bending's), "
                    f"{stages} continuation steps, "
-                   f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
+                   f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s"
+                   + (f", the lengths restored from the thick sheet at mu {early_mu:.0e}" if early_mu else ""))
     elif reason in (MAX_SECONDS, MAX_ITERATIONS):
         where = {"thick": "in the thick sheet", "restore": "while restoring the lengths",
                  "optimise": f"while lowering the bending (stationarity {stationarity:.2g}, {rtol_gradient:g} to "
