@@ -264,10 +264,13 @@ def gram(A):
     """``A^T A`` as canonical CSC, (k, k) for A (r, k) CSR.
 
     The product is symmetric to the bit (each entry sums the same products in the same order both
-    ways), so the CSR product read transposed is its CSC: no conversion.
+    ways), so its columns sorted in place are what its CSR read transposed would be: the same arrays
+    without a conversion (about 1.5 ms of 8.5 at 5,000 triangles).
     """
-    product = (A.T @ A).tocsr()
-    H = product.T  # CSC over the same arrays
+    H = A.T @ A  # CSC (A.T is A's arrays read as CSC); each column's rows unsorted
+    if H.format != "csc":
+        H = H.tocsc()
+    H.sort_indices()
     if not H.has_canonical_format:
         H.sum_duplicates()
     return H

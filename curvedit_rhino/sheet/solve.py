@@ -167,7 +167,7 @@ class SheetConditions:
                        "joins": slice(m + self.hold.count, m + self.hold.count + 3 * j),
                        "pins": slice(self.count - 6, self.count)}
         e = sheet.edges_vertices
-        self._len_rows = np.repeat(np.arange(m), 6)
+        self._len_indptr = np.arange(0, 6 * m + 1, 6)
         self._len_cols = np.column_stack([3 * e[:, 0:1] + np.arange(3), 3 * e[:, 1:2] + np.arange(3)]).reshape(-1)
 
     def residual(self, x):
@@ -183,8 +183,11 @@ class SheetConditions:
         import scipy.sparse
 
         blocks = self.lengths.gradient_blocks(x)
-        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1), (self._len_rows, self._len_cols)),
+        # Six entries a row in row order: the CSR arrays directly, columns sorted within each row (what
+        # the COO route builds, an edge's two ends being distinct), without its conversion.
+        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1), self._len_cols, self._len_indptr),
                                         shape=(len(blocks), 3 * self.n))
+        J_len.sort_indices()
         return scipy.sparse.vstack([J_len, self.hold.jacobian(x), self.join, self.pin], format="csr")
 
 

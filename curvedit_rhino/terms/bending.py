@@ -28,9 +28,13 @@ def hinge_jacobian(x, hinges, scale):
     a, d, b, c = (x[hinges[:, k]] for k in range(4))
     _, (ga, gb, gc, gd) = dihedral(a, d, b, c, gradient=True)
     blocks = np.stack([ga, gd, gb, gc], axis=1) * scale[:, None, None]  # (h, 4, 3) in hinge column order
-    rows = np.repeat(np.arange(len(hinges)), 12)
     cols = (3 * hinges[:, :, None] + np.arange(3)).reshape(-1)
-    return scipy.sparse.csr_matrix((blocks.reshape(-1), (rows, cols)), shape=(len(hinges), 3 * len(x)))
+    # Twelve entries a row in row order: the CSR arrays directly, columns sorted within each row (what
+    # the COO route builds, a hinge's four vertices being distinct), without its conversion.
+    indptr = np.arange(0, 12 * len(hinges) + 1, 12, dtype=cols.dtype)
+    jacobian = scipy.sparse.csr_matrix((blocks.reshape(-1), cols, indptr), shape=(len(hinges), 3 * len(x)))
+    jacobian.sort_indices()
+    return jacobian
 
 
 class HingeBending:
