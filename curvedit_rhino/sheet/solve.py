@@ -340,7 +340,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
                 mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact",
-                reuse_analysis=True, early_finish=None, early_strain=1e-4, early_steps=12):
+                reuse_analysis=True, early_finish=None, early_strain=1e-4, early_steps=12,
+                early_damping=1e8):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -388,6 +389,9 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         try. None (or empty) climbs the whole ladder.
     early_strain : float
     early_steps : int
+    early_damping : float
+        The restoration's largest damping in an early try (1e8 as the restoration after the ladder;
+        1e2 gives a try up after two factors that do not lower the strain).
 
     Returns
     -------
@@ -487,7 +491,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             best_x, best_r = trial, r_trial
         return best_x, best_r
 
-    def restore(x, max_steps=40):
+    def restore(x, max_steps=40, max_damping=1e8):
         """Damped Gauss-Newton on c alone until the conditions hold; returns (x, r, reason or None, ok)."""
         r = conditions.residual(x)
         damping = 1.0
@@ -507,7 +511,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                         damping = max(damping / 10.0, 1.0)
                         break
                 damping *= 100.0
-                if damping > 1e8:
+                if damping > max_damping:
                     return x, r, None, False
         return x, r, None, feasible(r)
 
@@ -661,11 +665,19 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         exactly as it would have without this try (only the try's iterations are spent).
         """
         monitor.new_stage()
-        x_try, r_try, status, ok = restore(x, max_steps=early_steps)
+        before = stats["iterations"]
+        x_try, r_try, status, ok = restore(x, max_steps=early_steps, max_damping=early_damping)
+        restored = stats["iterations"] - before
         if status is None and ok:
             x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps)
+            if trace is not None:
+                trace("early", {"restored": True, "restore iterations": restored, "status": status,
+                                "iterations": stats["iterations"] - before, "stationarity": progress["stationarity"]})
             if status == CONVERGED:
                 return None, (x_try, r_try, status, g_first, g_last)
+        elif trace is not None:
+            trace("early", {"restored": False, "restore iterations": restored, "status": status,
+                            "iterations": restored, "stationarity": np.nan})
         if status in (MAX_SECONDS, CANCELLED) or (status == MAX_ITERATIONS
                                                   and monitor.iteration >= monitor.max_iterations):
             return status, None
