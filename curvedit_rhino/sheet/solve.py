@@ -657,35 +657,33 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         return x, None
 
     def finish_early(x):
-        """Restoration and least bending from a thick sheet still on the ladder: (stop, finished).
+        """Restoration and least bending from a thick sheet still on the ladder: (stop, finished, restored).
 
         ``stop`` is a stop for the whole solve (time, iterations, cancelled) or None; ``finished`` is
         (x, r, CONVERGED, gradient start, gradient end) where the SQP converged within ``early_steps``
         steps, else None, and then the solver's state is as it was, so the ladder goes on from ``x``
-        exactly as it would have without this try (only the try's iterations are spent).
+        exactly as it would have without this try (only the try's iterations are spent); ``restored``
+        says whether the lengths were restored.
         """
         monitor.new_stage()
         before = stats["iterations"]
-        x_try, r_try, status, ok = restore(x, max_steps=early_steps, max_damping=early_damping)
-        restored = stats["iterations"] - before
-        if status is None and ok:
+        x_try, r_try, status, restored = restore(x, max_steps=early_steps, max_damping=early_damping)
+        restored = restored and status is None
+        if restored:
             x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps)
-            if trace is not None:
-                trace("early", {"restored": True, "restore iterations": restored, "status": status,
-                                "iterations": stats["iterations"] - before, "stationarity": progress["stationarity"]})
-            if status == CONVERGED:
-                return None, (x_try, r_try, status, g_first, g_last)
-        elif trace is not None:
-            trace("early", {"restored": False, "restore iterations": restored, "status": status,
-                            "iterations": restored, "stationarity": np.nan})
+        if trace is not None:
+            trace("early", {"restored": restored, "status": status, "iterations": stats["iterations"] - before,
+                            "stationarity": progress["stationarity"] if restored else np.nan})
+        if status == CONVERGED:
+            return None, (x_try, r_try, status, g_first, g_last), True
         if status in (MAX_SECONDS, CANCELLED) or (status == MAX_ITERATIONS
                                                   and monitor.iteration >= monitor.max_iterations):
-            return status, None
+            return status, None, restored
         # Back on the ladder: what the try changed is put back.
         sqp_shift[0] = 0.0
         progress["stationarity"] = np.nan
         monitor.new_stage()
-        return None, None
+        return None, None, restored
 
     x = flat.copy() if start is None else np.asarray(start, dtype=float).copy()
     if start is None:
@@ -722,17 +720,24 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             while reason is None and ladder_goes_on(x):
                 mu *= mu_factor
                 monitor.new_stage()
+                steps = stats["iterations"]
                 x, reason = soften(x, mu, max_steps=thick_steps)
-                if reason is None and early_tries and mu >= early_finish[len(early_finish) - early_tries] \
+                # A try only after a rung that used all its steps: one that ended early says the rest of
+                # the ladder is cheap, and a try that fails costs more than it could save.
+                full_rung = stats["iterations"] - steps >= thick_steps
+                if reason is None and early_tries and full_rung and mu >= early_finish[-early_tries] \
                         and ladder_goes_on(x) and monitor.max_strain(x) <= early_strain:
                     early_tries -= 1
-                    stop, finished = finish_early(x)
+                    stop, finished, restored = finish_early(x)
                     if stop is not None:
                         reason = stop
                         break
                     if finished is not None:
                         early = finished + (mu,)
                         break
+                    if restored:
+                        # Restored but not converged in its steps: a later rung's try would cost as much.
+                        early_tries = 0
         conditions.hold.set_targets(_targets(sheet, 1.0))
         if early is not None:
             stages += 1

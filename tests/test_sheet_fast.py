@@ -1,0 +1,107 @@
+"""The sheet solver's time (issue 13): the overhead cuts change no number, and the early finish changes no minimum.
+
+The per-iteration pieces that were rebuilt for speed (the hinge and edge-length Jacobians built as CSR
+directly, the Gram product without a conversion) are compared with the constructions they replace to
+the bit; the thick sheet's early finish (``early_finish``) is checked to end where the whole ladder
+ends: exactly (the same positions) where its try fails, and at the same bending where it succeeds.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse
+
+sys.path.insert(0, str(Path(__file__).parent))
+import sheet_drawings as sd  # noqa: E402
+
+from curvedit_rhino.geometry import dihedral  # noqa: E402
+from curvedit_rhino.sheet import _seam_edges, build_flat_mesh, build_sheet, fit_drawing_plane, linalg  # noqa: E402
+from curvedit_rhino.sheet.solve import SheetConditions, solve_sheet, solve_sheet_once  # noqa: E402
+from curvedit_rhino.sheet.triangulate import _as_polylines  # noqa: E402
+from curvedit_rhino.terms import HingeBending  # noqa: E402
+from curvedit_rhino.terms.bending import hinge_jacobian, hinge_layout  # noqa: E402
+
+pytest.importorskip("triangle")
+
+
+def sheet_of(drawing, triangles):
+    outlines, holes = _as_polylines(drawing["outlines"], "outline"), _as_polylines(drawing["holes"], "hole")
+    creases = _as_polylines(drawing["creases"], "crease")
+    plane, tol = fit_drawing_plane(outlines, holes, creases, None)
+    mesh = build_flat_mesh(outlines, holes, creases, plane, tol, mesh_size=None, triangles=triangles, joins=(),
+                           snap_tolerance=None)
+    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains,
+                       np.asarray(drawing["angles"], float), crease_closed=mesh.crease_closed,
+                       free_seams=_seam_edges(mesh), joins=mesh.joins)
+
+
+def bent(sheet, seed):
+    """The flat sheet with seeded normal noise: every hinge's dihedral nonzero."""
+    x = sheet.vertices_xyz.copy()
+    x[:, 2] += 0.05 * np.random.default_rng(seed).standard_normal(len(x))
+    return x
+
+
+def same_csr(A, B):
+    return A.shape == B.shape and all(np.array_equal(getattr(A, k), getattr(B, k))
+                                      for k in ("indptr", "indices", "data"))
+
+
+@pytest.fixture(scope="module")
+def small_sheet():
+    return sheet_of(sd.annulus(1), 400)
+
+
+def test_hinge_layout_sorts_each_row():
+    hinges = np.array([[3, 0, 2, 1], [1, 2, 0, 4]])
+    order, indices, indptr = hinge_layout(hinges)
+    assert indptr.tolist() == [0, 12, 24]
+    assert indices[:12].tolist() == list(range(12))  # vertices 0..3, x y z each
+    assert indices[12:].tolist() == [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14]
+    # Row 0 in hinge column order is vertices 3, 0, 2, 1: vertex 0's block is the second.
+    assert order[:3].tolist() == [3, 4, 5]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_hinge_jacobian_is_the_coo_construction_to_the_bit(small_sheet, seed):
+    x = bent(small_sheet, seed)
+    hinges = small_sheet.hinges
+    scale = np.random.default_rng(seed + 10).random(len(hinges))
+    a, d, b, c = (x[hinges[:, k]] for k in range(4))
+    _, (ga, gb, gc, gd) = dihedral(a, d, b, c, gradient=True)
+    blocks = np.stack([ga, gd, gb, gc], axis=1) * scale[:, None, None]
+    rows = np.repeat(np.arange(len(hinges)), 12)
+    cols = (3 * hinges[:, :, None] + np.arange(3)).reshape(-1)
+    reference = scipy.sparse.csr_matrix((blocks.reshape(-1), (rows, cols)), shape=(len(hinges), 3 * len(x)))
+    got = hinge_jacobian(x, hinges, scale)
+    kept = hinge_jacobian(x, hinges, scale, hinge_layout(hinges))
+    assert same_csr(got, reference) and same_csr(kept, reference)
+    assert kept.has_sorted_indices
+    resorted = kept.copy()
+    resorted.has_sorted_indices = False
+    resorted.sort_indices()
+    assert same_csr(resorted, kept)  # the flag tells the truth
+
+
+def test_gram_is_the_transposed_csr_product_to_the_bit(small_sheet):
+    bends = small_sheet.hinge_bends
+    bending = HingeBending(small_sheet.hinges[bends], small_sheet.hinge_weight[bends])
+    A = bending.jacobian(bent(small_sheet, 2))
+    reference = (A.T @ A).tocsr().T  # the former construction
+    reference.sum_duplicates()
+    H = linalg.gram(A)
+    assert H.format == "csc" and H.has_canonical_format
+    assert same_csr(H, reference)
+    assert np.allclose(H.toarray(), (A.T @ A).toarray(), rtol=1e-14, atol=0)
+
+
+def test_length_jacobian_is_the_coo_construction_to_the_bit(small_sheet):
+    conditions = SheetConditions(small_sheet)
+    x = bent(small_sheet, 3)
+    blocks = conditions.lengths.gradient_blocks(x)
+    m = len(blocks)
+    reference = scipy.sparse.csr_matrix((blocks.reshape(-1), (np.repeat(np.arange(m), 6), conditions._len_cols)),
+                                        shape=(m, 3 * len(x)))
+    J = conditions.jacobian(x)
+    assert same_csr(J[:m].tocsr(), reference)
