@@ -169,6 +169,11 @@ class SheetConditions:
         e = sheet.edges_vertices
         self._len_indptr = np.arange(0, 6 * m + 1, 6)
         self._len_cols = np.column_stack([3 * e[:, 0:1] + np.arange(3), 3 * e[:, 1:2] + np.arange(3)]).reshape(-1)
+        # The length Jacobian's rows with their columns sorted (the lower-numbered end first), and the
+        # order that takes the gradient blocks (first end, second end) there.
+        within = np.argsort(self._len_cols.reshape(-1, 6), axis=1, kind="stable")
+        self._len_order = (within + 6 * np.arange(m)[:, None]).reshape(-1)
+        self._len_sorted = self._len_cols[self._len_order]
 
     def residual(self, x):
         flat = x.reshape(-1)
@@ -184,10 +189,10 @@ class SheetConditions:
 
         blocks = self.lengths.gradient_blocks(x)
         # Six entries a row in row order: the CSR arrays directly, columns sorted within each row (what
-        # the COO route builds, an edge's two ends being distinct), without its conversion.
-        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1), self._len_cols, self._len_indptr),
+        # the COO route builds, an edge's two ends being distinct), without its conversion and sort.
+        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1)[self._len_order], self._len_sorted, self._len_indptr),
                                         shape=(len(blocks), 3 * self.n))
-        J_len.sort_indices()
+        J_len.has_sorted_indices = True
         return scipy.sparse.vstack([J_len, self.hold.jacobian(x), self.join, self.pin], format="csr")
 
 
