@@ -105,3 +105,62 @@ def test_length_jacobian_is_the_coo_construction_to_the_bit(small_sheet):
                                         shape=(m, 3 * len(x)))
     J = conditions.jacobian(x)
     assert same_csr(J[:m].tocsr(), reference)
+
+
+def solve_with_tries(sheet, **options):
+    """solve_sheet_once with the early tries it made: (result, [trace values of each try])."""
+    tries = []
+    result = solve_sheet_once(sheet, max_seconds=120, trace=lambda phase, v: tries.append(v) if phase == "early" else None,
+                              **options)
+    return result, tries
+
+
+def bending_of(sheet, x):
+    bends = sheet.hinge_bends
+    return HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends]).energy(x)
+
+
+# At about 1,000 triangles the shipped ladder's rungs end before their 8 steps and no try is made; with
+# 3 steps a rung they are full, and the tries run on small sheets.
+SHORT = dict(thick_steps=3)
+
+
+def test_early_finish_reaches_the_whole_ladders_minimum():
+    sheet = sheet_of(sd.annulus(1), 600)
+    whole, no_tries = solve_with_tries(sheet, early_finish=None, **SHORT)
+    early, tries = solve_with_tries(sheet, **SHORT)
+    assert no_tries == [] and whole.converged
+    assert early.converged and "restored from the thick sheet at mu 1e+08" in early.message
+    assert [(t["restored"], t["status"]) for t in tries] == [(True, "converged")]
+    assert early.iterations < whole.iterations
+    assert bending_of(sheet, early.positions) == pytest.approx(bending_of(sheet, whole.positions), rel=1e-4)
+    assert early.history[-1, 1] <= 1e-9 and early.stationarity <= 1e-4
+
+
+def test_a_failed_try_ends_exactly_as_the_whole_ladder():
+    # The strip's try after the 1e6 rung cannot restore the lengths: the ladder goes on from the saved
+    # form and ends on the same positions, the try's factorisations spent.
+    sheet = sheet_of(sd.strip(), 1000)
+    whole, _ = solve_with_tries(sheet, early_finish=None, **SHORT)
+    tried, tries = solve_with_tries(sheet, early_finish=(1e6, 1e6), **SHORT)
+    assert [(t["restored"], t["status"]) for t in tries] == [(False, None)]
+    assert np.array_equal(tried.positions, whole.positions)
+    assert tried.iterations == whole.iterations + tries[0]["iterations"]
+    assert tried.converged and whole.converged
+
+
+def test_no_try_outside_the_stiffnesses_asked():
+    sheet = sheet_of(sd.strip(), 600)
+    result, tries = solve_with_tries(sheet, early_finish=(1e20, 1e21), **SHORT)
+    assert tries == [] and "restored from the thick sheet" not in result.message
+
+
+@pytest.mark.slow
+def test_the_annulus_at_5000_triangles_finishes_early_at_the_same_bending():
+    sheet = sheet_of(sd.annulus(1), 5000)
+    whole = solve_sheet(sheet, max_seconds=300, early_finish=None)
+    early = solve_sheet(sheet, max_seconds=300)
+    assert whole.converged and early.converged
+    assert "restored from the thick sheet at mu" in early.message
+    assert early.iterations <= 0.8 * whole.iterations
+    assert bending_of(sheet, early.positions) == pytest.approx(bending_of(sheet, whole.positions), rel=1e-4)

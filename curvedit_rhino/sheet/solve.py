@@ -334,6 +334,16 @@ class KKT:
         return z[:self.nx], z[self.nx:]
 
 
+#: The stiffnesses between which the thick sheet's form is tried early (``early_finish``). Measured at
+#: 5,000 triangles on the eight drawings (docs/bench_sheet_time.md): the 1-crease annulus converges from
+#: mu = 1e8 in 76 factorisations instead of 104, at the same bending; the tries of the others either fail
+#: at once (the restoration, 2 factorisations a try) or are not made (their rungs end early, or their
+#: strain is above ``early_strain`` until later rungs). From 1e9 on, a try that converges saves little
+#: (two pieces: 85 against 90) and one that fails costs much (the ellipse's SQP at 1e11: 59; the fan's at
+#: 1e9: 79 before it stalled).
+EARLY_FINISH = (1e6, 1e8)
+
+
 def _targets(sheet, fraction):
     return [np.radians(t) * fraction for t in sheet.crease_targets]
 
@@ -345,8 +355,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
                 mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact",
-                reuse_analysis=True, early_finish=None, early_strain=1e-4, early_steps=12,
-                early_damping=1e8):
+                reuse_analysis=True, early_finish=EARLY_FINISH, early_strain=1e-4,
+                early_steps=20, early_damping=1e2):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -386,17 +396,19 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reuse_analysis : bool
         Keep QDLDL's ordering and symbolic analysis across the thick sheet's steps (their matrices
         share one pattern); False analyses every matrix afresh (the same numbers, 1.2 to 1.3 times slower).
-    early_finish : sequence of float, optional
-        Stiffnesses of the ladder from which the thick sheet's form is tried early: once a rung at or
-        above the next of them leaves the strain at most ``early_strain``, restoration and the
-        least-bending steps run from it (at most ``early_steps`` steps each). Where they converge that is
-        the answer; where not, the ladder goes on from the saved form, to the same answer as without the
-        try. None (or empty) climbs the whole ladder.
+    early_finish : (float, float) or None
+        The stiffnesses of the ladder between which the thick sheet's form is tried early: after a rung
+        in that range that used all its ``thick_steps`` steps and left the strain at most
+        ``early_strain``, restoration and the least-bending steps run from that form, with at most
+        ``early_steps`` factorisations in all. Where they converge that is the answer; where not, the
+        ladder goes on from the saved form, to the same answer as without the try (its iterations spent),
+        and tries again after later rungs only while the restoration is what failed. None climbs the
+        whole ladder.
     early_strain : float
     early_steps : int
     early_damping : float
-        The restoration's largest damping in an early try (1e8 as the restoration after the ladder;
-        1e2 gives a try up after two factors that do not lower the strain).
+        The restoration's largest damping in an early try (1e2: a try is given up after two factors
+        that do not lower the strain; the restoration after the ladder goes to 1e8).
 
     Returns
     -------
@@ -554,17 +566,22 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         u, _ = kkt.solve(g, np.zeros(conditions.count))
         return float(np.abs(u).max())
 
-    def optimise(x, r, rtol, max_steps):
+    def optimise(x, r, rtol, max_steps, max_factors=None):
         """Feasible descent of the bending (SQP); returns (x, r, reason, gradient start, gradient end).
 
         With ``sqp_hessian="exact"`` each step after the first uses the Lagrangian's Hessian at the last
         multipliers (Newton on the conditions' manifold: second-order convergence); the first, and every
-        step with ``"gauss-newton"``, the bending's Gauss-Newton Hessian.
+        step with ``"gauss-newton"``, the bending's Gauss-Newton Hessian. ``max_factors`` caps the
+        factorisations (inertia shifts and the line search's restorations included), stopping on
+        MAX_ITERATIONS before a step once they are spent.
         """
         energy = bending.energy(x)
         g_start = g_now = np.nan
         y = y_hessian = None
+        first = stats["iterations"]
         for step in range(max_steps):
+            if max_factors is not None and stats["iterations"] - first >= max_factors:
+                return x, r, MAX_ITERATIONS, g_start, g_now
             kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None)
             if kkt is None:
                 return x, r, STALLED, g_start, g_now
@@ -675,7 +692,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         x_try, r_try, status, restored = restore(x, max_steps=early_steps, max_damping=early_damping)
         restored = restored and status is None
         if restored:
-            x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps)
+            x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps,
+                                                             max_factors=early_steps - (stats["iterations"] - before))
         if trace is not None:
             trace("early", {"restored": restored, "status": status, "iterations": stats["iterations"] - before,
                             "stationarity": progress["stationarity"] if restored else np.nan})
@@ -699,7 +717,6 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     phase = "thick"  # where a stop happened: the thick sheet, the restoration, or the least-bending steps
     early = None  # an early finish that converged: (x, r, reason, gradient start, gradient end, mu)
     early_mu = None
-    early_finish = tuple(sorted(early_finish or ()))
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if start is None and largest > 0:
             # A thick sheet first: the angle reached in steps at a soft stretching
@@ -714,7 +731,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 if reason is not None:
                     break
             mu = mu_start
-            early_tries = len(early_finish)
+            trying = early_finish is not None
 
             def ladder_goes_on(x):
                 return mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain)
@@ -730,9 +747,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 # A try only after a rung that used all its steps: one that ended early says the rest of
                 # the ladder is cheap, and a try that fails costs more than it could save.
                 full_rung = stats["iterations"] - steps >= thick_steps
-                if reason is None and early_tries and full_rung and mu >= early_finish[-early_tries] \
+                if reason is None and trying and full_rung and early_finish[0] <= mu <= early_finish[1] \
                         and ladder_goes_on(x) and monitor.max_strain(x) <= early_strain:
-                    early_tries -= 1
                     stop, finished, restored = finish_early(x)
                     if stop is not None:
                         reason = stop
@@ -742,7 +758,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                         break
                     if restored:
                         # Restored but not converged in its steps: a later rung's try would cost as much.
-                        early_tries = 0
+                        trying = False
         conditions.hold.set_targets(_targets(sheet, 1.0))
         if early is not None:
             stages += 1
