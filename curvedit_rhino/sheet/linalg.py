@@ -140,20 +140,32 @@ class QDLDLFactor:
         import qdldl
 
         self._solver = qdldl.Solver(upper, upper=True)
+        self._d = None
 
     def refactor(self, upper):
         """The numbers of a matrix of the same pattern, in the kept ordering and analysis.
 
-        QDLDL's update does not report a zero pivot: the caller checks the answers instead.
+        QDLDL's update does not report a zero pivot: the caller checks the answers (or :meth:`zero_pivot`).
         """
+        self._d = None
         self._solver.update(upper, upper=True)
 
     def solve(self, rhs):
         return self._solver.solve(rhs)
 
     def negative_pivots(self):
-        d = self._solver.factors()[1]
+        d = self._pivots()
         return int(np.count_nonzero(d < 0)) if np.all(np.isfinite(d)) else -1
+
+    def zero_pivot(self):
+        """Whether a pivot is exactly zero (QDLDL's factorisation fails there; its update does not say)."""
+        return bool(np.any(self._pivots() == 0.0))
+
+    def _pivots(self):
+        # factors() copies L as well (about 10 ms at 5,000 triangles): D kept until the next refactor.
+        if self._d is None:
+            self._d = self._solver.factors()[1]
+        return self._d
 
 
 class PardisoFactor:

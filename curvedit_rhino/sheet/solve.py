@@ -298,6 +298,11 @@ class KKT:
         if reuse is not None:
             reuse.update(solver=solver, pattern=pattern)
 
+    def zero_pivot(self):
+        """Whether a pivot is exactly zero: where a fresh QDLDL factorisation raises RuntimeError, its refactor
+        (a kept analysis) does not."""
+        return bool(getattr(self._factor, "zero_pivot", lambda: False)())
+
     def inertia_ok(self):
         """Whether exactly ``rows(J)`` pivots are negative: M is then positive definite on J's null space
         (Sylvester's law of inertia; the factorisation is symmetric)."""
@@ -437,8 +442,18 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     def feasible(r):
         return dimensionless(r) <= tol_strain
 
-    def factor(x, with_bending=True, damping=1.0, multipliers=None):
-        """The KKT factor at x: the bending's Gauss-Newton Hessian, or with ``multipliers`` the Lagrangian's."""
+    # The restoration's and the least-bending steps' KKT matrices keep one pattern each (the Lagrangian's
+    # Hessian has its own, fixed): their analyses are kept like the thick sheet's, each role in its own
+    # dict, since a least-bending step's factor is still used after its line search has restored.
+    restore_factor = {} if reuse_analysis else None
+    sqp_factor = {} if reuse_analysis else None
+
+    def factor(x, with_bending=True, damping=1.0, multipliers=None, reuse=None):
+        """The KKT factor at x: the bending's Gauss-Newton Hessian, or with ``multipliers`` the Lagrangian's.
+
+        ``reuse``: a dict in which the factor's analysis is kept (the factor is then valid until the next
+        one made with it).
+        """
         Jc = conditions.jacobian(x)
         Jb = bending.jacobian(x) if len(bending.hinges) else None
         if with_bending and Jb is not None:
@@ -446,7 +461,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 # The Lagrangian's Hessian replaces Jb^T Jb: only its diagonal's mean (the scale) is needed.
                 scale = float(np.asarray(Jb.multiply(Jb).sum(axis=0)).mean()) or 1.0
                 kkt_scale["H"] = scale
-                return _lagrangian_factor(x, Jc, scale, multipliers), Jc, Jb
+                return _lagrangian_factor(x, Jc, scale, multipliers, reuse), Jc, Jb
             H = linalg.gram(Jb)
             scale = float(H.diagonal().mean()) or 1.0
             kkt_scale["H"] = scale
@@ -456,19 +471,27 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             scale = 1.0
             M = damping * scipy.sparse.identity(3 * len(x), format="csc")
         tic = time.perf_counter()
-        try:
-            kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=_unpivoted(factorizer),
-                      patterns=kkt_patterns)
-        except RuntimeError:
-            kkt = None
+        kkt = exact_kkt(M, Jc, delta / scale, reuse)
         stats["factor_seconds"] += time.perf_counter() - tic
         stats["iterations"] += 1
         return kkt, Jc, Jb
 
+    def exact_kkt(M, J, delta_scaled, reuse):
+        """The unpivoted KKT factor, or None at a zero pivot (a kept analysis's refactor is checked for one,
+        as a fresh factorisation would have raised)."""
+        try:
+            kkt = KKT(M, J, delta_scaled, ordering=ordering, factorizer=_unpivoted(factorizer), reuse=reuse,
+                      patterns=kkt_patterns)
+        except RuntimeError:
+            return None
+        if kkt.kept and kkt.zero_pivot():
+            return None
+        return kkt
+
     hessian = SheetCurvature(sheet, conditions, bending) if sqp_hessian == "exact" else None
     sqp_shift = [0.0]
 
-    def _lagrangian_factor(x, Jc, scale, multipliers):
+    def _lagrangian_factor(x, Jc, scale, multipliers, reuse=None):
         """The KKT factor with the Lagrangian's Hessian, shifted until its inertia is right (or None)."""
         shift = sqp_shift[0]
         tic = time.perf_counter()
@@ -476,11 +499,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         for _ in range(24):
             M = hessian.matrix(x, multipliers, diagonal=(lam + shift) * scale)
             stats["iterations"] += 1
-            try:
-                kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=_unpivoted(factorizer),
-                          patterns=kkt_patterns)
-            except RuntimeError:
-                kkt = None
+            kkt = exact_kkt(M, Jc, delta / scale, reuse)
             if kkt is not None and kkt.inertia_ok():
                 break
             kkt = None
@@ -520,7 +539,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 return x, r, reason, False
             norm = np.linalg.norm(conditions.scaled(r))
             while True:
-                kkt, _, _ = factor(x, with_bending=(metric == "bending"), damping=damping)
+                kkt, _, _ = factor(x, with_bending=(metric == "bending"), damping=damping, reuse=restore_factor)
                 if kkt is not None:
                     x_new, r_new = correct(kkt, x, r)
                     if np.linalg.norm(conditions.scaled(r_new)) < norm:
@@ -582,7 +601,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         for step in range(max_steps):
             if max_factors is not None and stats["iterations"] - first >= max_factors:
                 return x, r, MAX_ITERATIONS, g_start, g_now
-            kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None)
+            kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None, reuse=sqp_factor)
             if kkt is None:
                 return x, r, STALLED, g_start, g_now
             b = bending.residual(x)
