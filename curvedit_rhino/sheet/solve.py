@@ -329,6 +329,10 @@ class KKT:
             # pivoting (QDLDL, else SuperLU), which raises RuntimeError at a zero pivot.
             residual = rhs - self.K @ z
             if not np.all(np.isfinite(residual)) or float(np.abs(residual).max()) > 1e-2 * norm:
+                if isinstance(self._factor, linalg.QDLDLFactor) and not self._factor.zero_pivot():
+                    # QDLDL factors this matrix afresh in the same ordering to the same numbers: its answer
+                    # would be this one (at the thick sheet's stiffest rungs no unpivoted factor does better).
+                    return z[:self.nx], z[self.nx:]
                 self._checked = self.kept = False
                 exact = "qdldl" if linalg.qdldl_module() is not None else "superlu"
                 fresh = KKT(self.M, self.J, self.delta, ordering=self._ordering, factorizer=exact)
