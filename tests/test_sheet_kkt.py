@@ -172,3 +172,34 @@ def test_pardiso_folds_the_form_qdldl_folds(make):
     size = float(np.linalg.norm(np.ptp(forms[0].folded, axis=0)))
     assert abs(forms[0].bending_energy - forms[1].bending_energy) <= 1e-4 * forms[0].bending_energy
     assert np.abs(forms[0].folded - forms[1].folded).max() <= 1e-3 * size
+
+
+@needs_qdldl
+def test_a_refactor_tells_an_exact_zero_pivot():
+    # [[1, 1], [1, 1]]: the second pivot 1 - 1 * 1 / 1 is exactly zero. A fresh QDLDL factor raises
+    # there; its update does not, so a kept analysis is asked (zero_pivot) before it is used.
+    good = scipy.sparse.csc_matrix(np.array([[2.0, 1.0], [0.0, 1.0]]))
+    bad = scipy.sparse.csc_matrix(np.array([[1.0, 1.0], [0.0, 1.0]]))
+    with pytest.raises(RuntimeError):
+        linalg.QDLDLFactor(bad)
+    factor = linalg.QDLDLFactor(good)
+    assert not factor.zero_pivot() and factor.negative_pivots() == 0
+    factor.refactor(bad)
+    assert factor.zero_pivot()
+    factor.refactor(good)
+    assert not factor.zero_pivot()  # the pivots are read again after each refactor
+
+
+@needs_qdldl
+def test_a_kept_factor_answers_as_a_fresh_one_to_the_bit():
+    M, J, rng = system(7)
+    reuse = {}
+    KKT(M, J, 1e-6, factorizer="qdldl", reuse=reuse)
+    M2 = (M + scipy.sparse.diags(rng.random(M.shape[0]))).tocsc()
+    M2.sort_indices()
+    kept = KKT(M2, J, 1e-9, factorizer="qdldl", reuse=reuse)
+    fresh = KKT(M2, J, 1e-9, factorizer="qdldl")
+    assert kept.kept and not fresh.kept and not kept.zero_pivot()
+    g, c = rng.standard_normal(M.shape[0]), rng.standard_normal(J.shape[0])
+    for a, b in zip(kept.solve(g, c), fresh.solve(g, c)):
+        assert np.array_equal(a, b)
