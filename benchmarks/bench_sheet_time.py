@@ -1,7 +1,8 @@
 """Issue 13's sheet solver: whole solves of the eight drawings, before and after, side by side in one run.
 
     python benchmarks/bench_sheet_time.py [--sizes 1000,5000] [--cases strip,ann1,...] [--before REV]
-                                          [--after REV] [--repeats 1] [--markdown docs/bench_sheet_time.md]
+                                          [--after REV] [--repeats 1] [--focus ann1:5000:3]
+                                          [--markdown docs/bench_sheet_time.md]
 
 The eight drawings the solver's attempts were chosen on (tests/sheet_drawings.py: the strip, the
 annuli with one and two creases, the narrow two-crease band, the fan, the ellipse, the bean, the
@@ -11,6 +12,8 @@ unpacked to a temporary folder) and of ``--after`` (a revision likewise, or this
 drawing by drawing so that both see the same load. Each row: converged, iterations (factorisations),
 seconds, the bending energy, the largest strain, the stationarity (the Lagrangian's gradient against
 the bending's), and the form's difference (largest position difference over the sheet's size).
+``--focus CASE:TRIANGLES:N`` then folds one drawing N more times each way, alternated, for the spread
+of its times and the time per iteration.
 
 The machine is shared: its load (``os.getloadavg()``) is printed with the results; read the ratios.
 """
@@ -137,9 +140,9 @@ def compare(cases, sizes, before, after, repeats):
         say(load())
         say()
         say("| drawing | triangles | before: iterations, s | after: iterations, s | time ratio before / after | "
-            "bending before | bending after | change | largest strain before / after | "
-            "stationarity before / after | form difference / size |")
-        say("|---|---|---|---|---|---|---|---|---|---|---|")
+            "ms per iteration before / after | bending before | bending after | change | "
+            "largest strain before / after | stationarity before / after | form difference / size |")
+        say("|---|---|---|---|---|---|---|---|---|---|---|---|")
         totals = {"before": 0.0, "after": 0.0}
         for size in sizes:
             for case in cases:
@@ -152,7 +155,7 @@ def compare(cases, sizes, before, after, repeats):
                 best = {k: min(v, key=lambda r: r.get("seconds", np.inf)) for k, v in runs.items()}
                 old, new = best["before"], best["after"]
                 if "error" in old or "error" in new:
-                    say(f"| {case} | {size} | {cell(old)} | {cell(new)} | | | | | | | |")
+                    say(f"| {case} | {size} | {cell(old)} | {cell(new)} | | | | | | | | |")
                     continue
                 totals["before"] += old["seconds"]
                 totals["after"] += new["seconds"]
@@ -162,13 +165,47 @@ def compare(cases, sizes, before, after, repeats):
                 change = (new["bending"] - old["bending"]) / old["bending"] if old["bending"] else 0.0
                 early = " (early)" if new.get("early") else ""
                 say(f"| {case} | {new['triangles']:,} | {cell(old)} | {cell(new)}{early} | "
-                    f"{old['seconds'] / new['seconds']:.2f} | {old['bending']:.6g} | {new['bending']:.6g} | "
+                    f"{old['seconds'] / new['seconds']:.2f} | {1e3 * old['seconds'] / old['iterations']:.0f} / "
+                    f"{1e3 * new['seconds'] / new['iterations']:.0f} | {old['bending']:.6g} | {new['bending']:.6g} | "
                     f"{100 * change:+.3f} % | {old['strain']:.1e} / {new['strain']:.1e} | "
                     f"{old['stationarity']:.1e} / {new['stationarity']:.1e} | {difference:.1e} |")
         say()
         if totals["after"]:
             say(f"All rows: {totals['before']:.1f} s before, {totals['after']:.1f} s after "
                 f"(ratio {totals['before'] / totals['after']:.2f}).")
+            say()
+        say(load())
+        say()
+
+
+def focus(case, size, count, before, after):
+    """One drawing folded ``count`` times by each tree, alternated: least and median seconds, ms per iteration."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        roots = {"before": unpack(before, tmp / "before"), "after": unpack(after, tmp / "after") if after else ROOT}
+        say(f"## {case} at about {size:,} triangles, {count} solves each way, alternated")
+        say()
+        say(load())
+        say()
+        runs = {"before": [], "after": []}
+        for _ in range(count):
+            for name, root in roots.items():
+                runs[name].append(run_child(root, case, size, str(tmp / f"{name}.npy")))
+        say("| code | iterations | least s | median s | all s | ms per iteration (least) |")
+        say("|---|---|---|---|---|---|")
+        least = {}
+        for name, got in runs.items():
+            good = [r for r in got if "error" not in r]
+            if not good:
+                say(f"| {name} | {got[0].get('error', '')} | | | | |")
+                continue
+            seconds = sorted(r["seconds"] for r in good)
+            least[name] = seconds[0]
+            say(f"| {name} | {good[0]['iterations']} | {seconds[0]:.2f} | {float(np.median(seconds)):.2f} | "
+                f"{', '.join(f'{t:.2f}' for t in seconds)} | {1e3 * seconds[0] / good[0]['iterations']:.0f} |")
+        say()
+        if len(least) == 2:
+            say(f"Least before / least after: {least['before'] / least['after']:.2f}.")
             say()
         say(load())
         say()
@@ -181,6 +218,7 @@ def main(argv=None):
     parser.add_argument("--before", default=BEFORE)
     parser.add_argument("--after", default=None, help="a git revision (default: this tree)")
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--focus", default="ann1:5000:3", help="CASE:TRIANGLES:N, or 'none'")
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--child", nargs=4, metavar=("ROOT", "CASE", "TRIANGLES", "OUT"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -196,6 +234,9 @@ def main(argv=None):
         "were restored from a rung of the thick sheet's ladder (`early_finish`).")
     say()
     compare(args.cases.split(","), [int(s) for s in args.sizes.split(",")], args.before, args.after, args.repeats)
+    if args.focus != "none":
+        case, size, count = args.focus.split(":")
+        focus(case, int(size), int(count), args.before, args.after)
     if args.markdown:
         args.markdown.write_text("\n".join(LINES) + "\n")
     return 0
