@@ -408,11 +408,11 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     early_finish : (float, float) or None
         The stiffnesses of the ladder between which the thick sheet's form is tried early: after a rung
         in that range that used all its ``thick_steps`` steps and left the strain at most
-        ``early_strain``, restoration and the least-bending steps run from that form, with at most
-        ``early_steps`` factorisations in all. Where they converge that is the answer; where not, the
-        ladder goes on from the saved form, to the same answer as without the try (its iterations spent),
-        and tries again after later rungs only while the restoration is what failed. None climbs the
-        whole ladder.
+        ``early_strain``, restoration (at most ``early_steps`` steps) and the least-bending steps (until
+        ``early_steps`` factorisations in all) run from that form. Where they converge that is the
+        answer; where not, the ladder goes on from the saved form, to the same answer as without the try
+        (its iterations spent), and tries again after later rungs only while the restoration is what
+        failed. None climbs the whole ladder.
     early_strain : float
     early_steps : int
     early_damping : float
@@ -706,7 +706,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
 
         ``stop`` is a stop for the whole solve (time, iterations, cancelled) or None; ``finished`` is
         (x, r, CONVERGED, gradient start, gradient end) where the SQP converged within ``early_steps``
-        steps, else None, and then the solver's state is as it was, so the ladder goes on from ``x``
+        factorisations of the try, else None, and then the solver's state is as it was, so the ladder goes on from ``x``
         exactly as it would have without this try (only the try's iterations are spent); ``restored``
         says whether the lengths were restored.
         """
