@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..solvers.monitor import Monitor
-from ..solvers.stops import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
+from ..solvers.stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
 from ..terms import HingeBending, SheetCreaseHold, SpringLengths
 from .curvature import SheetCurvature
 from . import linalg
@@ -167,8 +167,13 @@ class SheetConditions:
                        "joins": slice(m + self.hold.count, m + self.hold.count + 3 * j),
                        "pins": slice(self.count - 6, self.count)}
         e = sheet.edges_vertices
-        self._len_rows = np.repeat(np.arange(m), 6)
+        self._len_indptr = np.arange(0, 6 * m + 1, 6)
         self._len_cols = np.column_stack([3 * e[:, 0:1] + np.arange(3), 3 * e[:, 1:2] + np.arange(3)]).reshape(-1)
+        # The length Jacobian's rows with their columns sorted (the lower-numbered end first), and the
+        # order that takes the gradient blocks (first end, second end) there.
+        within = np.argsort(self._len_cols.reshape(-1, 6), axis=1, kind="stable")
+        self._len_order = (within + 6 * np.arange(m)[:, None]).reshape(-1)
+        self._len_sorted = self._len_cols[self._len_order]
 
     def residual(self, x):
         flat = x.reshape(-1)
@@ -183,8 +188,11 @@ class SheetConditions:
         import scipy.sparse
 
         blocks = self.lengths.gradient_blocks(x)
-        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1), (self._len_rows, self._len_cols)),
+        # Six entries a row in row order: the CSR arrays directly, columns sorted within each row (what
+        # the COO route builds, an edge's two ends being distinct), without its conversion and sort.
+        J_len = scipy.sparse.csr_matrix((blocks.reshape(-1)[self._len_order], self._len_sorted, self._len_indptr),
                                         shape=(len(blocks), 3 * self.n))
+        J_len.has_sorted_indices = True
         return scipy.sparse.vstack([J_len, self.hold.jacobian(x), self.join, self.pin], format="csr")
 
 
@@ -290,6 +298,11 @@ class KKT:
         if reuse is not None:
             reuse.update(solver=solver, pattern=pattern)
 
+    def zero_pivot(self):
+        """Whether a pivot is exactly zero: where a fresh QDLDL factorisation raises RuntimeError, its refactor
+        (a kept analysis) does not."""
+        return bool(getattr(self._factor, "zero_pivot", lambda: False)())
+
     def inertia_ok(self):
         """Whether exactly ``rows(J)`` pivots are negative: M is then positive definite on J's null space
         (Sylvester's law of inertia; the factorisation is symmetric)."""
@@ -316,6 +329,10 @@ class KKT:
             # pivoting (QDLDL, else SuperLU), which raises RuntimeError at a zero pivot.
             residual = rhs - self.K @ z
             if not np.all(np.isfinite(residual)) or float(np.abs(residual).max()) > 1e-2 * norm:
+                if isinstance(self._factor, linalg.QDLDLFactor) and not self._factor.zero_pivot():
+                    # QDLDL factors this matrix afresh in the same ordering to the same numbers: its answer
+                    # would be this one (at the thick sheet's stiffest rungs no unpivoted factor does better).
+                    return z[:self.nx], z[self.nx:]
                 self._checked = self.kept = False
                 exact = "qdldl" if linalg.qdldl_module() is not None else "superlu"
                 fresh = KKT(self.M, self.J, self.delta, ordering=self._ordering, factorizer=exact)
@@ -324,6 +341,16 @@ class KKT:
                     self._reuse["solver"] = None
                 return self.solve(g, c, refine=refine)
         return z[:self.nx], z[self.nx:]
+
+
+#: The stiffnesses between which the thick sheet's form is tried early (``early_finish``). Measured at
+#: 5,000 triangles on the eight drawings (docs/bench_sheet_time.md): the 1-crease annulus converges from
+#: mu = 1e8 in 76 factorisations instead of 104, at the same bending; the tries of the others either fail
+#: at once (the restoration, 2 factorisations a try) or are not made (their rungs end early, or their
+#: strain is above ``early_strain`` until later rungs). From 1e9 on, a try that converges saves little
+#: (two pieces: 85 against 90) and one that fails costs much (the ellipse's SQP at 1e11: 59; the fan's at
+#: 1e9: 79 before it stalled).
+EARLY_FINISH = (1e6, 1e8)
 
 
 def _targets(sheet, fraction):
@@ -337,7 +364,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 step_degrees=15.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, metric="bending",
                 ordering="MMD_AT_PLUS_A", lam=1e-8, delta=1e-12, start=None, mu_start=1e2, mu_end=1e16,
                 mu_min_end=1e8, mu_factor=10.0, trace=None, factorizer="auto", thick_steps=8, sqp_hessian="exact",
-                reuse_analysis=True):
+                reuse_analysis=True, early_finish=EARLY_FINISH, early_strain=1e-4,
+                early_steps=20, early_damping=1e2):
     """Fold a sheet to its creases' angles with the least bending (see the module docstring).
 
     Parameters
@@ -377,6 +405,19 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reuse_analysis : bool
         Keep QDLDL's ordering and symbolic analysis across the thick sheet's steps (their matrices
         share one pattern); False analyses every matrix afresh (the same numbers, 1.2 to 1.3 times slower).
+    early_finish : (float, float) or None
+        The stiffnesses of the ladder between which the thick sheet's form is tried early: after a rung
+        in that range that used all its ``thick_steps`` steps and left the strain at most
+        ``early_strain``, restoration (at most ``early_steps`` steps) and the least-bending steps (until
+        ``early_steps`` factorisations in all) run from that form. Where they converge that is the
+        answer; where not, the ladder goes on from the saved form, to the same answer as without the try
+        (its iterations spent), and tries again after later rungs only while the restoration is what
+        failed. None climbs the whole ladder.
+    early_strain : float
+    early_steps : int
+    early_damping : float
+        The restoration's largest damping in an early try (1e2: a try is given up after two factors
+        that do not lower the strain; the restoration after the ladder goes to 1e8).
 
     Returns
     -------
@@ -405,8 +446,18 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     def feasible(r):
         return dimensionless(r) <= tol_strain
 
-    def factor(x, with_bending=True, damping=1.0, multipliers=None):
-        """The KKT factor at x: the bending's Gauss-Newton Hessian, or with ``multipliers`` the Lagrangian's."""
+    # The restoration's and the least-bending steps' KKT matrices keep one pattern each (the Lagrangian's
+    # Hessian has its own, fixed): their analyses are kept like the thick sheet's, each role in its own
+    # dict, since a least-bending step's factor is still used after its line search has restored.
+    restore_factor = {} if reuse_analysis else None
+    sqp_factor = {} if reuse_analysis else None
+
+    def factor(x, with_bending=True, damping=1.0, multipliers=None, reuse=None):
+        """The KKT factor at x: the bending's Gauss-Newton Hessian, or with ``multipliers`` the Lagrangian's.
+
+        ``reuse``: a dict in which the factor's analysis is kept (the factor is then valid until the next
+        one made with it).
+        """
         Jc = conditions.jacobian(x)
         Jb = bending.jacobian(x) if len(bending.hinges) else None
         if with_bending and Jb is not None:
@@ -414,7 +465,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 # The Lagrangian's Hessian replaces Jb^T Jb: only its diagonal's mean (the scale) is needed.
                 scale = float(np.asarray(Jb.multiply(Jb).sum(axis=0)).mean()) or 1.0
                 kkt_scale["H"] = scale
-                return _lagrangian_factor(x, Jc, scale, multipliers), Jc, Jb
+                return _lagrangian_factor(x, Jc, scale, multipliers, reuse), Jc, Jb
             H = linalg.gram(Jb)
             scale = float(H.diagonal().mean()) or 1.0
             kkt_scale["H"] = scale
@@ -424,19 +475,27 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             scale = 1.0
             M = damping * scipy.sparse.identity(3 * len(x), format="csc")
         tic = time.perf_counter()
-        try:
-            kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=_unpivoted(factorizer),
-                      patterns=kkt_patterns)
-        except RuntimeError:
-            kkt = None
+        kkt = exact_kkt(M, Jc, delta / scale, reuse)
         stats["factor_seconds"] += time.perf_counter() - tic
         stats["iterations"] += 1
         return kkt, Jc, Jb
 
+    def exact_kkt(M, J, delta_scaled, reuse):
+        """The unpivoted KKT factor, or None at a zero pivot (a kept analysis's refactor is checked for one,
+        as a fresh factorisation would have raised)."""
+        try:
+            kkt = KKT(M, J, delta_scaled, ordering=ordering, factorizer=_unpivoted(factorizer), reuse=reuse,
+                      patterns=kkt_patterns)
+        except RuntimeError:
+            return None
+        if kkt.kept and kkt.zero_pivot():
+            return None
+        return kkt
+
     hessian = SheetCurvature(sheet, conditions, bending) if sqp_hessian == "exact" else None
     sqp_shift = [0.0]
 
-    def _lagrangian_factor(x, Jc, scale, multipliers):
+    def _lagrangian_factor(x, Jc, scale, multipliers, reuse=None):
         """The KKT factor with the Lagrangian's Hessian, shifted until its inertia is right (or None)."""
         shift = sqp_shift[0]
         tic = time.perf_counter()
@@ -444,11 +503,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         for _ in range(24):
             M = hessian.matrix(x, multipliers, diagonal=(lam + shift) * scale)
             stats["iterations"] += 1
-            try:
-                kkt = KKT(M, Jc, delta / scale, ordering=ordering, factorizer=_unpivoted(factorizer),
-                          patterns=kkt_patterns)
-            except RuntimeError:
-                kkt = None
+            kkt = exact_kkt(M, Jc, delta / scale, reuse)
             if kkt is not None and kkt.inertia_ok():
                 break
             kkt = None
@@ -476,7 +531,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             best_x, best_r = trial, r_trial
         return best_x, best_r
 
-    def restore(x, max_steps=40):
+    def restore(x, max_steps=40, max_damping=1e8):
         """Damped Gauss-Newton on c alone until the conditions hold; returns (x, r, reason or None, ok)."""
         r = conditions.residual(x)
         damping = 1.0
@@ -488,7 +543,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 return x, r, reason, False
             norm = np.linalg.norm(conditions.scaled(r))
             while True:
-                kkt, _, _ = factor(x, with_bending=(metric == "bending"), damping=damping)
+                kkt, _, _ = factor(x, with_bending=(metric == "bending"), damping=damping, reuse=restore_factor)
                 if kkt is not None:
                     x_new, r_new = correct(kkt, x, r)
                     if np.linalg.norm(conditions.scaled(r_new)) < norm:
@@ -496,7 +551,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                         damping = max(damping / 10.0, 1.0)
                         break
                 damping *= 100.0
-                if damping > 1e8:
+                if damping > max_damping:
                     return x, r, None, False
         return x, r, None, feasible(r)
 
@@ -534,18 +589,23 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         u, _ = kkt.solve(g, np.zeros(conditions.count))
         return float(np.abs(u).max())
 
-    def optimise(x, r, rtol, max_steps):
+    def optimise(x, r, rtol, max_steps, max_factors=None):
         """Feasible descent of the bending (SQP); returns (x, r, reason, gradient start, gradient end).
 
         With ``sqp_hessian="exact"`` each step after the first uses the Lagrangian's Hessian at the last
         multipliers (Newton on the conditions' manifold: second-order convergence); the first, and every
-        step with ``"gauss-newton"``, the bending's Gauss-Newton Hessian.
+        step with ``"gauss-newton"``, the bending's Gauss-Newton Hessian. ``max_factors`` caps the
+        factorisations (inertia shifts and the line search's restorations included), stopping on
+        MAX_ITERATIONS before a step once they are spent.
         """
         energy = bending.energy(x)
         g_start = g_now = np.nan
         y = y_hessian = None
+        first = stats["iterations"]
         for step in range(max_steps):
-            kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None)
+            if max_factors is not None and stats["iterations"] - first >= max_factors:
+                return x, r, MAX_ITERATIONS, g_start, g_now
+            kkt, Jc, Jb = factor(x, multipliers=y_hessian if hessian is not None else None, reuse=sqp_factor)
             if kkt is None:
                 return x, r, STALLED, g_start, g_now
             b = bending.residual(x)
@@ -641,6 +701,36 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 break
         return x, None
 
+    def finish_early(x):
+        """Restoration and least bending from a thick sheet still on the ladder: (stop, finished, restored).
+
+        ``stop`` is a stop for the whole solve (time, iterations, cancelled) or None; ``finished`` is
+        (x, r, CONVERGED, gradient start, gradient end) where the SQP converged within ``early_steps``
+        factorisations of the try, else None, and then the solver's state is as it was, so the ladder goes on from ``x``
+        exactly as it would have without this try (only the try's iterations are spent); ``restored``
+        says whether the lengths were restored.
+        """
+        monitor.new_stage()
+        before = stats["iterations"]
+        x_try, r_try, status, restored = restore(x, max_steps=early_steps, max_damping=early_damping)
+        restored = restored and status is None
+        if restored:
+            x_try, r_try, status, g_first, g_last = optimise(x_try, r_try, rtol_gradient, early_steps,
+                                                             max_factors=early_steps - (stats["iterations"] - before))
+        if trace is not None:
+            trace("early", {"restored": restored, "status": status, "iterations": stats["iterations"] - before,
+                            "stationarity": progress["stationarity"] if restored else np.nan})
+        if status == CONVERGED:
+            return None, (x_try, r_try, status, g_first, g_last), True
+        if status in (MAX_SECONDS, CANCELLED) or (status == MAX_ITERATIONS
+                                                  and monitor.iteration >= monitor.max_iterations):
+            return status, None, restored
+        # Back on the ladder: what the try changed is put back.
+        sqp_shift[0] = 0.0
+        progress["stationarity"] = np.nan
+        monitor.new_stage()
+        return None, None, restored
+
     x = flat.copy() if start is None else np.asarray(start, dtype=float).copy()
     if start is None:
         x[:, 2] += perturbation * size * rng.standard_normal(len(x))
@@ -648,6 +738,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
     reason = None
     g_start = g_end = np.nan
     phase = "thick"  # where a stop happened: the thick sheet, the restoration, or the least-bending steps
+    early = None  # an early finish that converged: (x, r, reason, gradient start, gradient end, mu)
+    early_mu = None
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         if start is None and largest > 0:
             # A thick sheet first: the angle reached in steps at a soft stretching
@@ -662,15 +754,40 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                 if reason is not None:
                     break
             mu = mu_start
+            trying = early_finish is not None
+
+            def ladder_goes_on(x):
+                return mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain)
+
             # Stiffen until the lengths nearly hold (or mu_end): in flat regions the
             # exact conditions are rank deficient and Gauss-Newton on them alone
             # cannot remove a strain that only bending out of the plane relieves.
-            while reason is None and mu < mu_end and (mu < mu_min_end or monitor.max_strain(x) > 0.1 * tol_strain):
+            while reason is None and ladder_goes_on(x):
                 mu *= mu_factor
                 monitor.new_stage()
+                steps = stats["iterations"]
                 x, reason = soften(x, mu, max_steps=thick_steps)
+                # A try only after a rung that used all its steps: one that ended early says the rest of
+                # the ladder is cheap, and a try that fails costs more than it could save.
+                full_rung = stats["iterations"] - steps >= thick_steps
+                if reason is None and trying and full_rung and early_finish[0] <= mu <= early_finish[1] \
+                        and ladder_goes_on(x) and monitor.max_strain(x) <= early_strain:
+                    stop, finished, restored = finish_early(x)
+                    if stop is not None:
+                        reason = stop
+                        break
+                    if finished is not None:
+                        early = finished + (mu,)
+                        break
+                    if restored:
+                        # Restored but not converged in its steps: a later rung's try would cost as much.
+                        trying = False
         conditions.hold.set_targets(_targets(sheet, 1.0))
-        if reason is None:
+        if early is not None:
+            stages += 1
+            phase = "optimise"
+            x, r, reason, g_start, g_end, early_mu = early
+        elif reason is None:
             monitor.new_stage()
             stages += 1
             phase = "restore"
@@ -694,7 +811,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                    f"bending {bending.energy(x):.4g}, "
                    f"stationarity {stationarity:.2g} (the Lagrangian's gradient against the bending's), "
                    f"{stages} continuation steps, "
-                   f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
+                   f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s"
+                   + (f", the lengths restored from the thick sheet at mu {early_mu:.0e}" if early_mu else ""))
     elif reason in (MAX_SECONDS, MAX_ITERATIONS):
         where = {"thick": "in the thick sheet", "restore": "while restoring the lengths",
                  "optimise": f"while lowering the bending (stationarity {stationarity:.2g}, {rtol_gradient:g} to "
