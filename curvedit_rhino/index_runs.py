@@ -156,17 +156,73 @@ class AffineRuns:
         self.runs = _affine_runs(np.asarray(index), min_mean)
         self._firsts = None if self.runs is None else np.array([run[0] for run in self.runs])
 
-    def scatter_columns(self, out, values, start):
-        """``out[:, index[start:start + len]] = values`` for ``values`` (k, len), run by run (slices)."""
-        stop = start + values.shape[1]
+    def _slices(self, start, stop):
+        """(slice of the values, slice of the index's targets) of each run met by ``index[start:stop]``."""
         k = max(int(np.searchsorted(self._firsts, start, side="right")) - 1, 0)
+        out = []
         for first, last, value, step in self.runs[k:]:
             if first >= stop:
                 break
             lo, hi = max(first, start), min(last, stop)
             if hi > lo:
                 at = value + step * (lo - first)
-                out[:, at:at + step * (hi - lo):step] = values[:, lo - start:hi - start]
+                out.append((slice(lo - start, hi - start), slice(at, at + step * (hi - lo), step)))
+        return out
+
+    def scatter_columns(self, out, values, start, combine=None):
+        """``out[:, index[start:start + len]] = values`` for ``values`` (k, len), run by run (slices).
+
+        ``combine``: a ufunc (``numpy.add``, ``numpy.subtract``) that combines ``out`` with the values
+        in place instead (``out[:, index[...]] += values``: the same, bit for bit, where the index
+        holds no value twice).
+        """
+        for source, target in self._slices(start, start + values.shape[1]):
+            if combine is None:
+                out[:, target] = values[:, source]
+            else:
+                view = out[:, target]
+                combine(view, values[:, source], out=view)
+
+    def gather_columns(self, values, start, out):
+        """``out[:] = values[:, index[start:start + len]]`` for ``out`` (k, len), run by run (slices)."""
+        for source, target in self._slices(start, start + out.shape[1]):
+            out[:, source] = values[:, target]
+        return out
+
+
+def phased_runs(indexes, max_period=4, min_mean=MIN_MEAN_AFFINE_RUN):
+    """Indexes of the same length as interleaved runs: every ``period``-th entry of each is :class:`AffineRuns`.
+
+    A grid's particle group that holds two grid rows lists their particles
+    alternately (sorted by grid column): neither its index nor its
+    conditions run evenly, but every second entry does.
+
+    Parameters
+    ----------
+    indexes : sequence of (m,) int
+
+    Returns
+    -------
+    (period, runs) or None
+        The least period (at most ``max_period``) for which every phase
+        ``index[j::period]`` of every index has runs; ``runs[i][j]`` is the
+        AffineRuns of index i, phase j. None where no period does.
+
+    >>> period, runs = phased_runs([np.array([0, 100, 1, 101, 2, 102])], min_mean=3)
+    >>> period, runs[0][1].runs
+    (2, [(0, 3, 100, 1)])
+    """
+    indexes = [np.asarray(index) for index in indexes]
+    for period in range(1, max_period + 1):
+        runs = []
+        for index in indexes:
+            phases = [AffineRuns(index[j::period], min_mean) for j in range(period)]
+            if any(phase.runs is None for phase in phases):
+                break
+            runs.append(phases)
+        else:
+            return period, runs
+    return None
 
 
 def _affine_runs(index, min_mean):

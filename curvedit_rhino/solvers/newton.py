@@ -48,7 +48,7 @@ from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
 from ..geometry import pieces as _pieces
-from ..index_runs import MIN_MEAN_RUN, AffineRuns
+from ..index_runs import MIN_MEAN_AFFINE_RUN, MIN_MEAN_RUN, AffineRuns, phased_runs
 
 
 class Conditions:
@@ -109,6 +109,7 @@ class Conditions:
         self.fixed = fixed if fixed is not None and np.any(fixed) else None
         self._scratch_buffer = None  # one (conditions + 1,) array for merit and transpose_times, made once
         self._in_groups = None
+        self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._target_runs = None  # slot_target as AffineRuns (gradients), made at the first call
         #: The last projection's band and gradient memory, for the next one's (see :func:`project`).
         self.spare_band = self.spare_gradients = None
@@ -435,7 +436,14 @@ class Conditions:
         else:
             out = (np.empty if self._in_groups == self.n_points else np.zeros)((3, self.n_points))
         rows = list(out)
-        for group, g in zip(self.groups, G):
+        if self._transpose_plan is None:
+            self._transpose_plan = [phased_runs([group.vertices, *group.conditions], min_mean=MIN_MEAN_PHASE_RUN)
+                                    for group in self.groups]
+        combine = None if add_to is None else (np.subtract if negate else np.add)
+        for group, g, plan in zip(self.groups, G, self._transpose_plan):
+            if plan is not None:
+                _transpose_phases(out, g, plan, padded, negate and add_to is None, combine)
+                continue
             for part in _pieces(len(group.vertices), TRANSPOSE_PIECE):
                 products = np.einsum("ikn,kn->in", g[:, :, part], np.take(padded, group.conditions[:, part]))
                 index = group.vertices[part]
@@ -462,6 +470,29 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _transpose_phases(out, g, plan, padded, negate, combine):
+    """One group's part of :meth:`Conditions.transpose_times` where its particles and conditions run evenly.
+
+    The grid's: each phase's (:func:`..index_runs.phased_runs`) particles and conditions are runs,
+    gathered and scattered as strided slices (no index read, no fancy scatter); each particle's sum is
+    formed as in the plain path, bit for bit. ``out`` (3, n); ``g`` (3, k, particles); ``padded`` the
+    condition values and a zero; ``negate``: write -J^T y; ``combine``: add into ``out`` (a ufunc) or
+    write (None).
+    """
+    period, (vertex_runs, *condition_runs) = plan
+    gathered = np.empty((g.shape[1], min(TRANSPOSE_PIECE, g.shape[2])))
+    for j in range(period):
+        g_phase = g[:, :, j::period]
+        for part in _pieces(g_phase.shape[2], TRANSPOSE_PIECE):
+            y_part = gathered[:, :part.stop - part.start]
+            for k, runs in enumerate(condition_runs):
+                runs[j].gather_columns(padded[None, :], part.start, y_part[k:k + 1])
+            products = np.einsum("ikn,kn->in", g_phase[:, :, part], y_part)
+            if negate:
+                np.negative(products, out=products)
+            vertex_runs[j].scatter_columns(out, products, part.start, combine)
 
 
 def _sort_runs(values, n):
@@ -531,6 +562,9 @@ class _Gradients(list):
 GROUP_MIN_SLOTS = 4096
 #: Particles of a group that :meth:`Conditions.transpose_times` works at a time (its temporaries in cache).
 TRANSPOSE_PIECE = 4096
+#: :meth:`Conditions.transpose_times` gathers and scatters a group as strided slices where the runs
+#: of its particles and conditions (each phase, :func:`..index_runs.phased_runs`) are this long on average.
+MIN_MEAN_PHASE_RUN = MIN_MEAN_AFFINE_RUN
 #: Grid columns whose products J J^T sums at a time (:meth:`Conditions.normal_matrix`).
 BLOCK_COLUMNS = 2048
 
