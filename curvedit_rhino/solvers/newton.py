@@ -436,11 +436,8 @@ class Conditions:
         else:
             out = (np.empty if self._in_groups == self.n_points else np.zeros)((3, self.n_points))
         rows = list(out)
-        if self._transpose_plan is None:
-            self._transpose_plan = [phased_runs([group.vertices, *group.conditions], min_mean=MIN_MEAN_PHASE_RUN)
-                                    for group in self.groups]
         combine = None if add_to is None else (np.subtract if negate else np.add)
-        for group, g, plan in zip(self.groups, G, self._transpose_plan):
+        for group, g, plan in zip(self.groups, G, self._phase_plan()):
             if plan is not None:
                 _transpose_phases(out, g, plan, padded, negate and add_to is None, combine)
                 continue
@@ -461,6 +458,13 @@ class Conditions:
                 for row, values in zip(rows, products):
                     row[index] = values
         return out.T
+
+    def _phase_plan(self):
+        """Per group, :func:`..index_runs.phased_runs` of its particles and conditions, or None (made once)."""
+        if self._transpose_plan is None:
+            self._transpose_plan = [phased_runs([group.vertices, *group.conditions], min_mean=MIN_MEAN_PHASE_RUN)
+                                    for group in self.groups]
+        return self._transpose_plan
 
     def jacobian(self, x):
         """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
