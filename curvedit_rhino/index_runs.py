@@ -12,6 +12,8 @@ as :func:`numpy.bincount` makes them (element order).
 """
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 #: An index is worked as runs only if its runs are at least this long on
@@ -223,6 +225,58 @@ def phased_runs(indexes, max_period=4, min_mean=MIN_MEAN_AFFINE_RUN):
         else:
             return period, runs
     return None
+
+
+def paired_runs(source, target, breaks=(), max_runs=None):
+    """Runs over which two index arrays both step evenly: the pairs as strided slices.
+
+    Parameters
+    ----------
+    source, target : (m,) int
+        Where values are read and where they go, pair by pair.
+    breaks : (b,) int, optional
+        Pairs that begin a run whatever their neighbours (sorted).
+    max_runs : int, optional
+        Give up (return None) beyond this many runs.
+
+    Returns
+    -------
+    list of (source_first, source_step, target_first, target_step, length), or None
+        In the order of the pairs; ``source[i:i + length]`` is ``source_first + source_step *
+        arange(length)``, and so ``target``. Steps are positive (a pair that fits no such run is one
+        of length 1).
+
+    >>> paired_runs(np.array([0, 2, 4, 5, 6]), np.array([10, 19, 28, 3, 4]), breaks=[4])
+    [(0, 2, 10, 9, 3), (5, 1, 3, 1, 1), (6, 1, 4, 1, 1)]
+    """
+    source, target = np.asarray(source), np.asarray(target)
+    m = len(source)
+    if m == 0:
+        return []
+    d_source, d_target = np.diff(source), np.diff(target)
+    if len(breaks):
+        # A step no run can share (negative, and each its own) into every break.
+        d_source[np.asarray(breaks) - 1] = -1 - np.arange(len(breaks))
+    changes = np.flatnonzero((d_source[1:] != d_source[:-1]) | (d_target[1:] != d_target[:-1])) + 1
+    if max_runs is not None and len(changes) // 2 > max_runs:  # a run between two others changes the step twice
+        return None
+    changes = changes.tolist()
+    runs, first = [], 0
+    while first < m:
+        s_step = int(d_source[first]) if first < m - 1 else 1
+        t_step = int(d_target[first]) if first < m - 1 else 1
+        if s_step <= 0 or t_step <= 0:
+            last = first
+        else:
+            k = bisect.bisect_right(changes, first)
+            last = changes[k] if k < len(changes) else m - 1
+        length = last - first + 1
+        runs.append((int(source[first]), s_step if length > 1 else 1, int(target[first]),
+                     t_step if length > 1 else 1, length))
+        first = last + 1
+        if max_runs is not None and len(runs) > max_runs:
+            return None
+    return runs
 
 
 def _affine_runs(index, min_mean):

@@ -48,7 +48,7 @@ from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
 from ..geometry import pieces as _pieces
-from ..index_runs import MIN_MEAN_AFFINE_RUN, MIN_MEAN_RUN, AffineRuns, phased_runs
+from ..index_runs import MIN_MEAN_AFFINE_RUN, MIN_MEAN_RUN, AffineRuns, paired_runs, phased_runs
 
 
 class Conditions:
@@ -99,6 +99,7 @@ class Conditions:
         # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
         self.panels = PanelFlatness(network, self.cells)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
+        self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._layout()
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
@@ -109,7 +110,6 @@ class Conditions:
         self.fixed = fixed if fixed is not None and np.any(fixed) else None
         self._scratch_buffer = None  # one (conditions + 1,) array for merit and transpose_times, made once
         self._in_groups = None
-        self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._target_runs = None  # slot_target as AffineRuns (gradients), made at the first call
         #: The last projection's band and gradient memory, for the next one's (see :func:`project`).
         self.spare_band = self.spare_gradients = None
@@ -272,6 +272,9 @@ class Conditions:
         self.pair_target = np.empty(total, dtype=np.int32)
         self.blocks = []
         at = 0
+        # Each group's period (its particles interleave so many grid rows), for the blocks' runs.
+        periods = [1 if plan is None else plan[0] for plan in self._phase_plan()]
+        last = None  # the block before: (its product rows, its targets, its runs)
         for block in range(len(bounds) - 1):
             parts = []
             for index, (group, cut) in enumerate(zip(self.groups, cuts)):
@@ -293,7 +296,9 @@ class Conditions:
             base = least * (band + 1) + band
             size = (most - least) * (band + 1) + 1
             start = at
-            for c in real:
+            product_rows = []  # (first product, count) of each pair of slots (k, l) of each part
+            for c, (index, _, _) in zip(real, parts):
+                period = periods[index]
                 padding = c >= self.count
                 relative = np.where(padding, 0, c - least).astype(np.int32)
                 k_slots, members = c.shape
@@ -307,8 +312,17 @@ class Conditions:
                     # A padding slot is one of a particle's last rows: a pair with one has it as b.
                     if padding[k:].any():
                         t[padding[k:]] = size
+                    product_rows += [(at - start + other * members, members, period)
+                                     for other in range(k_slots - k)]
                     at += rows
-            self.blocks.append((start, at, base, size, parts))
+            # Interior blocks of a grid repeat the one before (the same places in their stretch): its runs.
+            block_targets = self.pair_target[start:at]
+            if last is not None and last[0] == product_rows and np.array_equal(last[1], block_targets):
+                runs = last[2]
+            else:
+                runs = _block_runs(block_targets, size, product_rows)
+            last = (product_rows, block_targets, runs)
+            self.blocks.append((start, at, base, size, parts, runs))
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
@@ -394,7 +408,7 @@ class Conditions:
         filled = 0
         # One products array for every block (each block's fits in cache; one allocation, not one a block).
         workspace = np.empty(max((stop - start for start, stop, *_ in self.blocks), default=0))
-        for start, stop, base, size, parts in self.blocks:
+        for start, stop, base, size, parts, runs in self.blocks:
             products = workspace[:stop - start]
             at = 0
             for index, m0, m1 in parts:
@@ -404,10 +418,13 @@ class Conditions:
                     rows = (k_slots - k) * members
                     np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
                     at += rows
-            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
             if base > filled:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
+            if runs is not None and _add_by_columns(ab, products, base, size, runs, filled):
+                filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
+                continue
+            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
             ab[base:seen] += sums[:seen - base]
             ab[seen:base + size] = sums[seen - base:size]
             filled = max(filled, base + size)
@@ -474,6 +491,106 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _block_runs(targets, size, product_rows):
+    """A block's products (:meth:`Conditions.normal_matrix`) as strided slices into its stretch, or None.
+
+    Parameters
+    ----------
+    targets : (products,) int
+        Each product's place in the block's stretch of the band; ``size`` for padding (left out).
+    product_rows : list of (first, count, period)
+        The products of each pair of slots (k, l) of a group, in the order they are summed, and the
+        period of its group's particles (:func:`..index_runs.phased_runs`; the grid's two edge rows
+        interleave: 2).
+
+    The products of one row that go to distinct places may be added in any order, and the rows are
+    added one after the other, as bincount sums them: the same sums bit for bit. Each row's real
+    products are taken a phase at a time as runs of evenly stepping pairs
+    (:func:`..index_runs.paired_runs`). None where two runs of a row might meet (checked through
+    their ranges and steps), or where the runs are on average shorter than :data:`MIN_MEAN_PHASE_RUN`
+    (the block is summed by bincount).
+
+    Returns
+    -------
+    list of (source, source_step, target, target_step, length), or None
+    """
+    pieces = [np.arange(first + j, first + count, period) for first, count, period in product_rows
+              for j in range(period)]
+    rows = np.repeat(np.arange(len(product_rows)), [period for *_, period in product_rows])
+    lengths = np.array([len(piece) for piece in pieces])
+    order = np.concatenate(pieces)
+    piece_of = np.repeat(np.arange(len(pieces)), lengths)
+    real = targets[order] != size
+    order, piece_of = order[real], piece_of[real]
+    breaks = np.flatnonzero(np.diff(piece_of)) + 1
+    runs = paired_runs(order, targets[order], breaks, max_runs=len(targets) // MIN_MEAN_PHASE_RUN)
+    if runs is None:
+        return None
+    # Which row each run is of: its first pair's piece.
+    starts = np.cumsum([0] + [length for *_, length in runs[:-1]])
+    run_rows = rows[piece_of[starts]].tolist()
+    by_row = {}
+    for row, run in zip(run_rows, runs):
+        by_row.setdefault(row, []).append(run)
+    # One step for every run of more than one product: a grid column's period in the band.
+    steps = {step for *_, step, length in runs if length > 1}
+    if len(steps) != 1:
+        return None
+    for row_runs in by_row.values():
+        if any(_runs_may_meet(row_runs[a], row_runs[b]) for a in range(len(row_runs)) for b in range(a)):
+            # (A grid's ends: short runs of other steps.) The row's places, looked into.
+            places = np.concatenate([target + step * np.arange(length) for _, _, target, step, length in row_runs])
+            if len(np.unique(places)) != len(places):
+                return None
+    return steps.pop(), runs
+
+
+def _add_by_columns(ab, products, base, size, runs, filled):
+    """A block's sums (:meth:`Conditions.normal_matrix`) formed a band entry of the grid column at a time.
+
+    ``runs`` is ``(period, runs)`` of :func:`_block_runs`: each run adds a row of products to one
+    entry of ``period`` consecutive band entries (one grid column's conditions) in consecutive grid
+    columns. The sums are formed in a table (entry, grid column), contiguous along the columns, in
+    the bincount's order, and written into the band (``ab`` flat, ``ab[:filled]`` written) a whole
+    grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
+    sums are never -0.0, so a zero added changes nothing). False where the block's grid columns
+    reach past the band (the caller sums it by bincount).
+    """
+    period, block_runs = runs
+    first_column, end_column = base // period, (base + size - 1) // period + 1
+    low, high = first_column * period, end_column * period
+    if high > len(ab):
+        return False
+    table = np.zeros((period, end_column - first_column))
+    for source, source_step, target, _, length in block_runs:
+        place = base + target
+        row = table[place % period, place // period - first_column:][:length]
+        row += products[source:source + source_step * (length - 1) + 1:source_step]
+    before = ab[low:min(filled, high)].copy() if filled > low else None
+    if low > filled:
+        ab[filled:low] = 0.0
+    columns = ab[low:high].reshape(end_column - first_column, period)
+    for at in range(0, len(columns), TRANSPOSE_COLUMNS):  # a transposing copy a cache-sized piece at a time
+        columns[at:at + TRANSPOSE_COLUMNS] = table[:, at:at + TRANSPOSE_COLUMNS].T
+    if before is not None:
+        ab[low:low + len(before)] += before
+    return True
+
+
+def _runs_may_meet(one, other):
+    """Whether two runs of :func:`_block_runs` might send two products to one place (False: they cannot)."""
+    _, _, t1, s1, n1 = one
+    _, _, t2, s2, n2 = other
+    if t1 + s1 * (n1 - 1) < t2 or t2 + s2 * (n2 - 1) < t1:
+        return False  # apart
+    if n1 == 1 or n2 == 1:
+        (t, _, _), (first, step, count) = ((t1, s1, n1), (t2, s2, n2)) if n1 == 1 else ((t2, s2, n2), (t1, s1, n1))
+        return (t - first) % step == 0 and first <= t <= first + step * (count - 1)
+    if s1 == s2:
+        return (t1 - t2) % s1 == 0  # interleaved: never the same place unless in step
+    return True
 
 
 def _transpose_phases(out, g, plan, padded, negate, combine):
@@ -569,6 +686,8 @@ TRANSPOSE_PIECE = 4096
 #: :meth:`Conditions.transpose_times` gathers and scatters a group as strided slices where the runs
 #: of its particles and conditions (each phase, :func:`..index_runs.phased_runs`) are this long on average.
 MIN_MEAN_PHASE_RUN = MIN_MEAN_AFFINE_RUN
+#: Grid columns of J J^T's sums copied into the band at a time (:func:`_add_by_columns`).
+TRANSPOSE_COLUMNS = 64
 #: Grid columns whose products J J^T sums at a time (:meth:`Conditions.normal_matrix`).
 BLOCK_COLUMNS = 2048
 
