@@ -274,7 +274,6 @@ class Conditions:
         at = 0
         # Each group's period (its particles interleave so many grid rows), for the blocks' runs.
         periods = [1 if plan is None else plan[0] for plan in self._phase_plan()]
-        last = None  # the block before: (its product rows, its targets, its runs)
         for block in range(len(bounds) - 1):
             parts = []
             for index, (group, cut) in enumerate(zip(self.groups, cuts)):
@@ -315,14 +314,19 @@ class Conditions:
                     product_rows += [(at - start + other * members, members, period)
                                      for other in range(k_slots - k)]
                     at += rows
-            # Interior blocks of a grid repeat the one before (the same places in their stretch): its runs.
-            block_targets = self.pair_target[start:at]
-            if last is not None and last[0] == product_rows and np.array_equal(last[1], block_targets):
-                runs = last[2]
-            else:
-                runs = _block_runs(block_targets, size, product_rows)
-            last = (product_rows, block_targets, runs)
-            self.blocks.append((start, at, base, size, parts, runs))
+            self.blocks.append((start, at, base, size, parts, product_rows))
+        # A grid's interior blocks repeat one another (the same places in their stretches): their runs are
+        # found once, and used by every block that repeats a neighbour; the others (a grid's ends) sum by
+        # bincount.
+        repeats = [a[5] == b[5] and a[1] - a[0] == b[1] - b[0] and a[3] == b[3]
+                   and np.array_equal(self.pair_target[a[0]:a[1]], self.pair_target[b[0]:b[1]])
+                   for a, b in zip(self.blocks, self.blocks[1:])]
+        runs = None
+        for k, (start, stop, base, size, parts, product_rows) in enumerate(self.blocks):
+            if not (k > 0 and repeats[k - 1]):  # not the block before again: its runs do not hold
+                runs = (_block_runs(self.pair_target[start:stop], size, product_rows)
+                        if k < len(repeats) and repeats[k] else None)
+            self.blocks[k] = (start, stop, base, size, parts, runs)
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
