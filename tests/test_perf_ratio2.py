@@ -71,7 +71,9 @@ def test_sorted_through_runs_as_a_stable_argsort(folded):
 
 def tables(conditions):
     return ([(g.vertices.tolist(), g.conditions.dtype, g.conditions.tolist(), g.offset) for g in conditions.groups],
-            conditions.slot_target.tolist(), conditions.pair_target.tolist(), conditions.band)
+            conditions.slot_target.tolist(),
+            [(None if targets is None else targets.tolist(), rest) for targets, *rest in conditions.blocks],
+            conditions.band)
 
 
 def test_condition_tables_the_same_with_and_without_the_run_sort(folded, monkeypatch):

@@ -266,14 +266,10 @@ class Conditions:
         group_columns = [group.vertices % columns for group in self.groups]
         bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
         cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
-        total = sum(len(g.conditions) * (len(g.conditions) + 1) // 2 * len(g.vertices) for g in self.groups)
-        # int32: bincount casts a block's at each assembly (in cache), but the table read from memory is
-        # half as long (at 100,000 divisions the assembly is faster so, in the solve) and so is the memory.
-        self.pair_target = np.empty(total, dtype=np.int32)
         self.blocks = []
-        at = 0
         # Each group's period (its particles interleave so many grid rows), for the blocks' runs.
         periods = [1 if plan is None else plan[0] for plan in self._phase_plan()]
+        found = []  # per block: (its relative conditions, product rows, size, base, parts), and whether it repeats
         for block in range(len(bounds) - 1):
             parts = []
             for index, (group, cut) in enumerate(zip(self.groups, cuts)):
@@ -294,39 +290,31 @@ class Conditions:
                 continue  # padding alone (no real condition here)
             base = least * (band + 1) + band
             size = (most - least) * (band + 1) + 1
-            start = at
-            product_rows = []  # (first product, count) of each pair of slots (k, l) of each part
-            for c, (index, _, _) in zip(real, parts):
-                period = periods[index]
-                padding = c >= self.count
-                relative = np.where(padding, 0, c - least).astype(np.int32)
+            relative = [np.where(c >= self.count, -1, c - least).astype(np.int32) for c in real]  # -1: padding
+            product_rows, at = [], 0  # (first product, count, period) of each pair of slots (k, l) of each part
+            for c, (index, _, _) in zip(relative, parts):
                 k_slots, members = c.shape
                 for k in range(k_slots):
-                    rows = (k_slots - k) * members
-                    t = self.pair_target[at:at + rows].reshape(k_slots - k, members)
-                    a, b = relative[k][None, :], relative[k:]
-                    np.maximum(a, b, out=t)
-                    t *= band
-                    t += np.minimum(a, b)
-                    # A padding slot is one of a particle's last rows: a pair with one has it as b.
-                    if padding[k:].any():
-                        t[padding[k:]] = size
-                    product_rows += [(at - start + other * members, members, period)
-                                     for other in range(k_slots - k)]
-                    at += rows
-            self.blocks.append((start, at, base, size, parts, product_rows))
-        # A grid's interior blocks repeat one another (the same places in their stretches): their runs are
-        # found once, and used by every block that repeats a neighbour; the others (a grid's ends) sum by
-        # bincount.
-        repeats = [a[5] == b[5] and a[1] - a[0] == b[1] - b[0] and a[3] == b[3]
-                   and np.array_equal(self.pair_target[a[0]:a[1]], self.pair_target[b[0]:b[1]])
-                   for a, b in zip(self.blocks, self.blocks[1:])]
-        runs = None
-        for k, (start, stop, base, size, parts, product_rows) in enumerate(self.blocks):
-            if not (k > 0 and repeats[k - 1]):  # not the block before again: its runs do not hold
-                runs = (_block_runs(self.pair_target[start:stop], size, product_rows)
-                        if k < len(repeats) and repeats[k] else None)
-            self.blocks[k] = (start, stop, base, size, parts, runs)
+                    product_rows += [(at + other * members, members, periods[index]) for other in range(k_slots - k)]
+                    at += (k_slots - k) * members
+            before = found[-1][0] if found else None
+            # A grid's interior blocks repeat one another: the same conditions relative to their least, so
+            # the same places in their stretches.
+            repeat = (before is not None and before[1] == product_rows and before[2] == size
+                      and all(np.array_equal(a, b) for a, b in zip(before[0], relative)))
+            found.append(((relative, product_rows, size, base, parts, at), repeat))
+        # The places of a block's products are made for the blocks that sum by bincount (a grid's ends); the
+        # runs of a chain of repeating blocks are found once, from its first block's places (kept only where
+        # no runs serve).
+        targets = runs = None
+        for k, ((relative, product_rows, size, base, parts, count), repeat) in enumerate(found):
+            if not repeat:
+                targets = _block_targets(relative, size, band, count)
+                chain = k + 1 < len(found) and found[k + 1][1]
+                runs = _block_runs(targets, size, product_rows) if chain else None
+                if runs is not None:
+                    targets = None
+            self.blocks.append((targets, count, base, size, parts, runs))
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
@@ -411,9 +399,9 @@ class Conditions:
         # zero fill and then an addition of every stretch.
         filled = 0
         # One products array for every block (each block's fits in cache; one allocation, not one a block).
-        workspace = np.empty(max((stop - start for start, stop, *_ in self.blocks), default=0))
-        for start, stop, base, size, parts, runs in self.blocks:
-            products = workspace[:stop - start]
+        workspace = np.empty(max((count for _, count, *_ in self.blocks), default=0))
+        for targets, count, base, size, parts, runs in self.blocks:
+            products = workspace[:count]
             at = 0
             for index, m0, m1 in parts:
                 g = G[index][:, :, m0:m1]
@@ -428,7 +416,7 @@ class Conditions:
             if runs is not None and _add_by_columns(ab, products, base, size, runs, filled):
                 filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
                 continue
-            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
+            sums = np.bincount(targets, weights=products, minlength=size + 1)
             ab[base:seen] += sums[:seen - base]
             ab[seen:base + size] = sums[seen - base:size]
             filled = max(filled, base + size)
@@ -495,6 +483,32 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _block_targets(relative, size, band, count):
+    """Each product's place in its block's stretch of the band, (count,) int32 (:meth:`Conditions._pair_targets`).
+
+    ``relative``: per part, its (k, members) conditions less the block's least, -1 for padding; a product
+    with a padding slot goes to ``size`` (one past the stretch).
+    """
+    targets = np.empty(count, dtype=np.int32)
+    at = 0
+    for c in relative:
+        padding = c < 0
+        c = np.where(padding, 0, c)
+        k_slots, members = c.shape
+        for k in range(k_slots):
+            rows = (k_slots - k) * members
+            t = targets[at:at + rows].reshape(k_slots - k, members)
+            a, b = c[k][None, :], c[k:]
+            np.maximum(a, b, out=t)
+            t *= band
+            t += np.minimum(a, b)
+            # A padding slot is one of a particle's last rows: a pair with one has it as b.
+            if padding[k:].any():
+                t[padding[k:]] = size
+            at += rows
+    return targets
 
 
 def _block_runs(targets, size, product_rows):
