@@ -71,6 +71,8 @@ class Monitor:
         self._measured = None
         #: The strain array of :meth:`_strains`, used again at every check.
         self._strain = None
+        #: The two (3, n) force sums of :meth:`_strains`, used again at every check.
+        self._force_buffers = None
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
@@ -118,7 +120,12 @@ class Monitor:
         in_pieces = force and first.runs is not None and second.runs is not None
         pulls = np.empty((3, count)) if force and not in_pieces else None
         if in_pieces:
-            at_first, at_second = np.zeros((3, n)), np.zeros((3, n))
+            # The monitor's own two arrays, zeroed at every check (fresh zero pages cost faults at every check).
+            if self._force_buffers is None or self._force_buffers[0].shape != (3, n):
+                self._force_buffers = (np.empty((3, n)), np.empty((3, n)))
+            at_first, at_second = self._force_buffers
+            at_first.fill(0.0)
+            at_second.fill(0.0)
         for start in range(0, count, PIECE):
             part = slice(start, min(start + PIECE, count))
             vectors = springs.vectors_columns(xt, part)

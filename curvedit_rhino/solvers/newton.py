@@ -99,6 +99,7 @@ class Conditions:
         # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
         self.panels = PanelFlatness(network, self.cells)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
+        self._table_memory = None  # for the sums of a block of J J^T (_table_buffer)
         self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._layout()
         self.cell_scale = self.panels.scale
@@ -413,7 +414,7 @@ class Conditions:
             if base > filled:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
-            if runs is not None and _add_by_columns(ab, products, base, size, runs, filled):
+            if runs is not None and _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer()):
                 filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
                 continue
             sums = np.bincount(targets, weights=products, minlength=size + 1)
@@ -467,6 +468,14 @@ class Conditions:
                 for row, values in zip(rows, products):
                     row[index] = values
         return out.T
+
+    def _table_buffer(self):
+        """Memory for the sums of the largest block that :func:`_add_by_columns` forms (made once, kept)."""
+        if self._table_memory is None:
+            need = max((((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
+                        for _, _, base, size, _, runs in self.blocks if runs is not None), default=0)
+            self._table_memory = np.empty(need)
+        return self._table_memory
 
     def _phase_plan(self):
         """Per group, :func:`..index_runs.phased_runs` of its particles and conditions, or None (made once)."""
@@ -565,7 +574,7 @@ def _block_runs(targets, size, product_rows):
     return steps.pop(), runs
 
 
-def _add_by_columns(ab, products, base, size, runs, filled):
+def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
     """A block's sums (:meth:`Conditions.normal_matrix`) formed a band entry of the grid column at a time.
 
     ``runs`` is ``(period, runs)`` of :func:`_block_runs`: each run adds a row of products to one
@@ -574,14 +583,16 @@ def _add_by_columns(ab, products, base, size, runs, filled):
     the bincount's order, and written into the band (``ab`` flat, ``ab[:filled]`` written) a whole
     grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
     sums are never -0.0, so a zero added changes nothing). False where the block's grid columns
-    reach past the band (the caller sums it by bincount).
+    reach past the band (the caller sums it by bincount). ``table_buffer``: memory for the table (made
+    once, :meth:`Conditions._table_buffer`).
     """
     period, block_runs = runs
     first_column, end_column = base // period, (base + size - 1) // period + 1
     low, high = first_column * period, end_column * period
     if high > len(ab):
         return False
-    table = np.zeros((period, end_column - first_column))
+    table = table_buffer[:period * (end_column - first_column)].reshape(period, end_column - first_column)
+    table.fill(0.0)
     for source, source_step, target, _, length in block_runs:
         place = base + target
         row = table[place % period, place // period - first_column:][:length]
@@ -870,11 +881,11 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
 
     ``first``, optional: the plain step already taken, (trial, r_trial).
 
-    Returns the best point found and its residual (None, None if no point
-    lowers the residual's norm).
+    Returns the best point found, its residual and its merit (None where
+    not measured; None, None, None if no point lowers the residual's norm).
     """
     norm0 = _norm(r)
-    best_x, best_r, best_norm = None, None, norm0
+    best_x, best_r, best_norm, best_merit = None, None, norm0, None
     current, r_current, norm_current = x, r, norm0
     for k in range(max_corrections + 1):
         if k == 0 and first is not None:
@@ -889,14 +900,15 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
         improving = norm < 0.5 * norm_current
         if norm < best_norm:
             best_x, best_r, best_norm = trial, r_trial, norm
-            if enough > 0.0 and conditions.merit(r_trial) <= enough:
+            best_merit = conditions.merit(r_trial) if enough > 0.0 else None
+            if best_merit is not None and best_merit <= enough:
                 break
         elif k > 0:
             break
         if k > 0 and not improving:
             break
         current, r_current, norm_current = trial, r_trial, norm
-    return best_x, best_r
+    return best_x, best_r, best_merit
 
 
 #: An intermediate continuation stage ends once its largest dimensionless
@@ -1036,16 +1048,19 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 if mu == 0.0 and watchdog is not False:
                     plain = normal.moved(x, r)
                     first = (plain, conditions.residual(plain))
-                trial, r_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first, enough=enough)
-                if (trial is None and first is not None and np.all(np.isfinite(first[1]))
-                        and conditions.merit(first[1]) < WATCHDOG_MERIT):
-                    # The residual rose: take the step unchecked, the watchdog keeps count.
-                    if watchdog is None:
-                        watchdog = (x, r, _norm(r), 0)
-                    trial, r_trial = first
+                trial, r_trial, merit_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first,
+                                                              enough=enough)
+                if trial is None and first is not None and np.all(np.isfinite(first[1])):
+                    merit_trial = conditions.merit(first[1])
+                    if merit_trial < WATCHDOG_MERIT:
+                        # The residual rose: take the step unchecked, the watchdog keeps count.
+                        if watchdog is None:
+                            watchdog = (x, r, _norm(r), 0)
+                        trial, r_trial = first
                 if trial is not None:
                     x, r = trial, r_trial
-                    merit = conditions.merit(r)
+                    # (The corrections' own merit of it, where they measured it: the same value.)
+                    merit = conditions.merit(r) if merit_trial is None else merit_trial
                     mu = mu / 10.0 if mu > 1e-12 else 0.0
                     break
                 mu = max(mu * 10.0, 1e-8)
