@@ -632,17 +632,21 @@ def _transpose_phases(out, g, plan, padded, negate, combine):
     write (None).
     """
     period, (vertex_runs, *condition_runs) = plan
-    gathered = np.empty((g.shape[1], min(TRANSPOSE_PIECE, g.shape[2])))
-    for j in range(period):
-        g_phase = g[:, :, j::period]
-        for part in _pieces(g_phase.shape[2], TRANSPOSE_PIECE):
-            y_part = gathered[:, :part.stop - part.start]
+    piece = max(period, TRANSPOSE_PIECE - TRANSPOSE_PIECE % period)  # pieces begin at a multiple of the period
+    gathered = np.empty((g.shape[1], min(piece, g.shape[2])))
+    for part in _pieces(g.shape[2], piece):
+        # The gradients read once, in order (each phase's particles are every period-th of the piece's);
+        # the gathered values and the products, phase by phase, in cache.
+        y_part = gathered[:, :part.stop - part.start]
+        first = part.start // period  # each phase's first particle of the piece, counted in its phase
+        for j in range(period):
             for k, runs in enumerate(condition_runs):
-                runs[j].gather_columns(padded[None, :], part.start, y_part[k:k + 1])
-            products = np.einsum("ikn,kn->in", g_phase[:, :, part], y_part)
-            if negate:
-                np.negative(products, out=products)
-            vertex_runs[j].scatter_columns(out, products, part.start, combine)
+                runs[j].gather_columns(padded[None, :], first, y_part[k:k + 1, j::period])
+        products = np.einsum("ikn,kn->in", g[:, :, part], y_part)
+        if negate:
+            np.negative(products, out=products)
+        for j in range(period):
+            vertex_runs[j].scatter_columns(out, products[:, j::period], first, combine)
 
 
 def _sort_runs(values, n):
