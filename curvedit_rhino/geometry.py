@@ -225,27 +225,42 @@ def _best_feet(start_t, vec_t, len2, queries_t, nearest, reach, chunk=1 << 16):
     best_seg = np.empty(q, dtype=np.int64)
     best_t = np.empty(q)
     rows = max(1, chunk // (2 * reach))  # bounds the (rows, candidates) temporaries
-    window = np.arange(-reach, reach)[None, :]
+    window = np.arange(-reach, reach)
+    # The segments padded at both ends with the end ones (what the clip of the indices did): each query's
+    # candidates are then nearest + window, no clip of a (rows, candidates) index; the same values.
+    pad = _padded_index(len(len2), -reach, reach, len(len2) + 1)
+    start_p, vec_p = [row[pad] for row in start_t], [row[pad] for row in vec_t]
+    len2_p = len2[pad]
     for first in range(0, q, rows):
         sl = slice(first, first + rows)
-        segs = np.clip(nearest[sl][:, None] + window, 0, len(len2) - 1)
-        starts = [np.take(row, segs) for row in start_t]
-        vecs = [np.take(row, segs) for row in vec_t]
+        at = nearest[sl]
+        segs = at[:, None] + window[None, :] + reach  # into the padded rows
+        starts = [np.take(row, segs) for row in start_p]
+        vecs = [np.take(row, segs) for row in vec_p]
         gaps = [query[sl, None] - start for query, start in zip(queries_t, starts)]
         along = gaps[0] * vecs[0]
         along += gaps[1] * vecs[1]
         along += gaps[2] * vecs[2]
         with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.clip(np.nan_to_num(along / np.take(len2, segs)), 0.0, 1.0)
+            t = np.clip(np.nan_to_num(along / np.take(len2_p, segs)), 0.0, 1.0)
         d2 = None
         for query, start, vec in zip(queries_t, starts, vecs):
             gap = query[sl, None] - (start + t * vec)
             gap *= gap
             d2 = gap if d2 is None else np.add(d2, gap, out=d2)
         pick = np.argmin(d2, axis=1)
-        picked = np.arange(len(segs))
-        best_seg[sl], best_t[sl] = segs[picked, pick], t[picked, pick]
+        picked = np.arange(len(at))
+        best_seg[sl], best_t[sl] = np.clip(at + window[pick], 0, len(len2) - 1), t[picked, pick]
     return best_seg, best_t
+
+
+def _padded_index(n, low, high, rows):
+    """``clip(arange(low, rows + high), 0, n - 1)``: an array of ``n`` padded with its end values.
+
+    Indexed by ``c + k - low`` for ``c`` in ``range(rows)`` and ``low <= k < high``, the padded array
+    holds the value at ``clip(c + k)``: a window about ``c`` needs no clipped index.
+    """
+    return np.clip(np.arange(low, rows + high), 0, n - 1)
 
 
 #: How far, in vertices, :func:`closest_points_on_polyline` looks from an
@@ -292,17 +307,24 @@ def _nearest_of(polyline_t, queries_t, centre, offsets, chunk=1 << 16):
     out = np.empty(q, dtype=np.int64)
     rows = max(1, chunk // len(offsets))
     last = polyline_t.shape[1] - 1
+    # The vertices padded at both ends with the end ones (what the clip of the indices did): the candidates
+    # are then centre + offsets, no clip of a (rows, candidates) index; the same values.
+    low = int(offsets[0])
+    pad = _padded_index(last + 1, low, int(offsets[-1]) + 1, last + 1)
+    padded = [vertex[pad] for vertex in polyline_t]
+    shifted = (offsets - low)[None, :]
     for start in range(0, q, rows):
         sl = slice(start, start + rows)
-        candidates = np.clip(centre[sl, None] + offsets[None, :], 0, last)
+        at = centre[sl]
+        candidates = at[:, None] + shifted  # into the padded rows
         d2 = None
-        for vertex, query in zip(polyline_t, queries_t):
+        for vertex, query in zip(padded, queries_t):
             gap = np.take(vertex, candidates)
             gap -= query[sl, None]
             gap *= gap
             d2 = gap if d2 is None else np.add(d2, gap, out=d2)
         pick = np.argmin(d2, axis=1)
-        out[sl] = candidates[np.arange(len(candidates)), pick]
+        out[sl] = np.clip(at + offsets[pick], 0, last)
     return out
 
 
