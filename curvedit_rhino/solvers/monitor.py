@@ -49,8 +49,9 @@ class Monitor:
     the monitor owns the caps, so no solver can hang or run on after NaN.
     """
 
-    def __init__(self, network, *, tol_strain, max_iterations, max_seconds, should_stop=None):
-        self.springs = network.springs
+    def __init__(self, network, *, tol_strain, max_iterations, max_seconds, should_stop=None, springs=None):
+        #: The length term of every spring (``springs``: that of an earlier monitor of the same network).
+        self.springs = network.springs if springs is None else springs
         #: Asked every iteration; True stops as ``cancelled`` (default: the one of :func:`stop_when`).
         self.should_stop = _SHOULD_STOP.get() if should_stop is None else should_stop
         self.tol_strain = tol_strain
@@ -77,6 +78,16 @@ class Monitor:
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
         self.best = np.inf
+
+    def within_tolerance(self, positions):
+        """Whether the largest strain of these positions is at most the tolerance (nothing is recorded).
+
+        The strains alone, as :meth:`check` measures them: where this is False, :meth:`check` of the
+        same positions does not stop as converged.
+        """
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            strain, _ = self._strains(positions)
+            return _largest_and_squares(strain)[0] <= self.tol_strain
 
     def max_strain(self, positions):
         strain = self.springs.strains(positions)

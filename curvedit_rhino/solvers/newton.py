@@ -1123,11 +1123,12 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     angles = np.asarray(problem.angles, dtype=float)
     hold_angle = problem.hold_angle
     if not hold_angle:
-        # A start that already keeps its lengths (a straight fold) is the answer.
-        if monitor.check(problem.start) == CONVERGED:
+        # A start that already keeps its lengths (a straight fold) is the answer. (Its strains first: a check
+        # also measures the residual forces, for a record the solve then throws away.)
+        if monitor.within_tolerance(problem.start) and monitor.check(problem.start) == CONVERGED:
             return monitor.result(problem.start.copy(), CONVERGED)
         monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
-                          max_seconds=max_seconds)
+                          max_seconds=max_seconds, springs=monitor.springs)
     hold = HeldCreaseAngle(network, angles) if hold_angle else None
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
