@@ -55,6 +55,7 @@ class IndexRuns:
                 starts = np.concatenate([[0], starts])
                 self.runs = np.column_stack([starts, index[starts]])
                 self._stops = np.append(starts[1:], m)
+        self._lists = None  # the runs as lists of Python ints (_pieces), made at its first call
         small = self.runs is not None and m and 0 <= index.min() and index.max() < 2**31 - 1
         self.index = np.ascontiguousarray(index, dtype=np.int32 if small else np.intp)
 
@@ -64,15 +65,16 @@ class IndexRuns:
     def _pieces(self, part):
         """(values at, values to, index from) of each run met by the slice ``part`` of the index."""
         start, stop, _ = part.indices(len(self.index))
-        starts, stops = self.runs[:, 0], self._stops
-        first = int(np.searchsorted(stops, start, side="right"))
+        if self._lists is None:  # Python ints: a bisection and a loop without numpy scalars (a call a piece)
+            self._lists = (self.runs[:, 0].tolist(), self._stops.tolist(), self.runs[:, 1].tolist())
+        starts, stops, values = self._lists
         out = []
-        for k in range(first, len(starts)):
-            lo, hi = max(int(starts[k]), start), min(int(stops[k]), stop)
+        for k in range(bisect.bisect_right(stops, start), len(starts)):
+            lo, hi = max(starts[k], start), min(stops[k], stop)
             if lo >= stop:
                 break
             if hi > lo:
-                out.append((lo - start, hi - start, int(self.runs[k, 1]) + lo - int(starts[k])))
+                out.append((lo - start, hi - start, values[k] + lo - starts[k]))
         return out
 
     def take_columns(self, values, part=slice(None), out=None, copy=True):
@@ -156,11 +158,11 @@ class AffineRuns:
 
     def __init__(self, index, min_mean=MIN_MEAN_AFFINE_RUN):
         self.runs = _affine_runs(np.asarray(index), min_mean)
-        self._firsts = None if self.runs is None else np.array([run[0] for run in self.runs])
+        self._firsts = None if self.runs is None else [run[0] for run in self.runs]  # (bisected: a list)
 
     def _slices(self, start, stop):
         """(slice of the values, slice of the index's targets) of each run met by ``index[start:stop]``."""
-        k = max(int(np.searchsorted(self._firsts, start, side="right")) - 1, 0)
+        k = max(bisect.bisect_right(self._firsts, start) - 1, 0)
         out = []
         for first, last, value, step in self.runs[k:]:
             if first >= stop:
