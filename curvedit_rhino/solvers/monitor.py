@@ -74,6 +74,7 @@ class Monitor:
         self._strain = None
         #: The two (3, n) force sums of :meth:`_strains`, used again at every check.
         self._force_buffers = None
+        self._inverse_rest = None  # 1 / rest of every spring (_strains), made at its first call
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
@@ -127,6 +128,9 @@ class Monitor:
         if self._strain is None or len(self._strain) != count:
             self._strain = np.empty(count)
         strain = self._strain
+        if force and self._inverse_rest is None:
+            self._inverse_rest = 1.0 / springs.rest  # (the values 1.0 / rest of each piece, made once)
+        inverse_rest = self._inverse_rest
         first, second = springs._first_runs, springs._second_runs
         in_pieces = force and first.runs is not None and second.runs is not None
         pulls = np.empty((3, count)) if force and not in_pieces else None
@@ -145,11 +149,11 @@ class Monitor:
             np.divide(lengths, rest, out=strain[part])
             strain[part] -= 1.0
             if in_pieces:
-                vectors *= (1.0 / rest) * (lengths - rest) / lengths
+                vectors *= inverse_rest[part] * (lengths - rest) / lengths
                 first.add_at(at_first, vectors, part)
                 second.add_at(at_second, vectors, part)
             elif force:
-                np.multiply(vectors, (1.0 / rest) * (lengths - rest) / lengths, out=pulls[:, part])
+                np.multiply(vectors, inverse_rest[part] * (lengths - rest) / lengths, out=pulls[:, part])
         if not force:
             return strain, None
         if in_pieces:
