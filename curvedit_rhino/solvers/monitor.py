@@ -94,14 +94,15 @@ class Monitor:
         strain = self.springs.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
-    def measure(self, positions, strain=None, force=None):
+    def measure(self, positions, strain=None, force=None, summary=None):
         """(max strain, rms strain, largest residual force) of these positions.
 
-        ``strain``, ``force``: theirs, if known (:meth:`_strains`).
+        ``strain``, ``force``: theirs, if known (:meth:`_strains`); ``summary``: the strains'
+        :func:`_largest_and_squares`, if known.
         """
         if strain is None or force is None:
-            strain, force = self._strains(positions, force=True)
-        largest, squares = _largest_and_squares(strain)
+            strain, force, summary = *self._strains(positions, force=True), None
+        largest, squares = _largest_and_squares(strain) if summary is None else summary
         if not math.isfinite(largest):
             return np.inf, np.inf, np.inf
         return (
@@ -161,8 +162,8 @@ class Monitor:
             return strain, at_first
         return strain, springs.sum_pulls_columns(n, pulls)
 
-    def _keep_detail(self, positions, seconds, strain=None, force=None):
-        max_s, rms_s, largest = self.measure(positions, strain, force)
+    def _keep_detail(self, positions, seconds, strain=None, force=None, summary=None):
+        max_s, rms_s, largest = self.measure(positions, strain, force, summary)
         self.detail.append((self.iteration, seconds, max_s, rms_s, largest))
 
     def check(self, positions, *, final=True, again=False):
@@ -213,11 +214,12 @@ class Monitor:
             with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
                 # Once, for the stop and the detail.
                 strain, force = self._strains(positions, force=detailed)
-                max_s = _largest_and_squares(strain)[0]
+                summary = _largest_and_squares(strain)
+                max_s = summary[0]
             self.history.append((seconds, max_s))
             if detailed:
                 with np.errstate(invalid="ignore", over="ignore"):
-                    self._keep_detail(positions, seconds, strain, force)
+                    self._keep_detail(positions, seconds, strain, force, summary)
             del strain, force
         detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
         self._measured = (max_s, detail_now)
