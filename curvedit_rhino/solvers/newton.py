@@ -315,6 +315,10 @@ class Conditions:
                 runs = _block_runs(targets, size, product_rows) if chain else None
                 if runs is not None:
                     targets = None
+            if runs is not None and ((base + size - 1) // runs[0] + 1) * runs[0] > self.count * (band + 1):
+                # Its grid columns reach past the band (_add_by_columns would refuse it): by bincount.
+                self.blocks.append((_block_targets(relative, size, band, count), count, base, size, parts, None))
+                continue
             self.blocks.append((targets, count, base, size, parts, runs))
 
     def _slot_gradients(self, x):
@@ -414,7 +418,8 @@ class Conditions:
             if base > filled:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
-            if runs is not None and _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer()):
+            if runs is not None:
+                _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer())
                 filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
                 continue
             sums = np.bincount(targets, weights=products, minlength=size + 1)
@@ -582,15 +587,13 @@ def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
     columns. The sums are formed in a table (entry, grid column), contiguous along the columns, in
     the bincount's order, and written into the band (``ab`` flat, ``ab[:filled]`` written) a whole
     grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
-    sums are never -0.0, so a zero added changes nothing). False where the block's grid columns
-    reach past the band (the caller sums it by bincount). ``table_buffer``: memory for the table (made
-    once, :meth:`Conditions._table_buffer`).
+    sums are never -0.0, so a zero added changes nothing). The block's grid columns lie in the band
+    (:meth:`Conditions._pair_targets` gives runs to no other). ``table_buffer``: memory for the table
+    (made once, :meth:`Conditions._table_buffer`).
     """
     period, block_runs = runs
     first_column, end_column = base // period, (base + size - 1) // period + 1
     low, high = first_column * period, end_column * period
-    if high > len(ab):
-        return False
     table = table_buffer[:period * (end_column - first_column)].reshape(period, end_column - first_column)
     table.fill(0.0)
     for source, source_step, target, _, length in block_runs:
@@ -605,7 +608,6 @@ def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
         columns[at:at + TRANSPOSE_COLUMNS] = table[:, at:at + TRANSPOSE_COLUMNS].T
     if before is not None:
         ab[low:low + len(before)] += before
-    return True
 
 
 def _runs_may_meet(one, other):
