@@ -12,6 +12,8 @@ as :func:`numpy.bincount` makes them (element order).
 """
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 #: An index is worked as runs only if its runs are at least this long on
@@ -53,6 +55,7 @@ class IndexRuns:
                 starts = np.concatenate([[0], starts])
                 self.runs = np.column_stack([starts, index[starts]])
                 self._stops = np.append(starts[1:], m)
+        self._lists = None  # the runs as lists of Python ints (_pieces), made at its first call
         small = self.runs is not None and m and 0 <= index.min() and index.max() < 2**31 - 1
         self.index = np.ascontiguousarray(index, dtype=np.int32 if small else np.intp)
 
@@ -62,15 +65,16 @@ class IndexRuns:
     def _pieces(self, part):
         """(values at, values to, index from) of each run met by the slice ``part`` of the index."""
         start, stop, _ = part.indices(len(self.index))
-        starts, stops = self.runs[:, 0], self._stops
-        first = int(np.searchsorted(stops, start, side="right"))
+        if self._lists is None:  # Python ints: a bisection and a loop without numpy scalars (a call a piece)
+            self._lists = (self.runs[:, 0].tolist(), self._stops.tolist(), self.runs[:, 1].tolist())
+        starts, stops, values = self._lists
         out = []
-        for k in range(first, len(starts)):
-            lo, hi = max(int(starts[k]), start), min(int(stops[k]), stop)
+        for k in range(bisect.bisect_right(stops, start), len(starts)):
+            lo, hi = max(starts[k], start), min(stops[k], stop)
             if lo >= stop:
                 break
             if hi > lo:
-                out.append((lo - start, hi - start, int(self.runs[k, 1]) + lo - int(starts[k])))
+                out.append((lo - start, hi - start, values[k] + lo - starts[k]))
         return out
 
     def take_columns(self, values, part=slice(None), out=None, copy=True):
@@ -154,19 +158,127 @@ class AffineRuns:
 
     def __init__(self, index, min_mean=MIN_MEAN_AFFINE_RUN):
         self.runs = _affine_runs(np.asarray(index), min_mean)
-        self._firsts = None if self.runs is None else np.array([run[0] for run in self.runs])
+        self._firsts = None if self.runs is None else [run[0] for run in self.runs]  # (bisected: a list)
 
-    def scatter_columns(self, out, values, start):
-        """``out[:, index[start:start + len]] = values`` for ``values`` (k, len), run by run (slices)."""
-        stop = start + values.shape[1]
-        k = max(int(np.searchsorted(self._firsts, start, side="right")) - 1, 0)
+    def _slices(self, start, stop):
+        """(slice of the values, slice of the index's targets) of each run met by ``index[start:stop]``."""
+        k = max(bisect.bisect_right(self._firsts, start) - 1, 0)
+        out = []
         for first, last, value, step in self.runs[k:]:
             if first >= stop:
                 break
             lo, hi = max(first, start), min(last, stop)
             if hi > lo:
                 at = value + step * (lo - first)
-                out[:, at:at + step * (hi - lo):step] = values[:, lo - start:hi - start]
+                out.append((slice(lo - start, hi - start), slice(at, at + step * (hi - lo), step)))
+        return out
+
+    def scatter_columns(self, out, values, start, combine=None):
+        """``out[:, index[start:start + len]] = values`` for ``values`` (k, len), run by run (slices).
+
+        ``combine``: a ufunc (``numpy.add``, ``numpy.subtract``) that combines ``out`` with the values
+        in place instead (``out[:, index[...]] += values``: the same, bit for bit, where the index
+        holds no value twice).
+        """
+        for source, target in self._slices(start, start + values.shape[1]):
+            if combine is None:
+                out[:, target] = values[:, source]
+            else:
+                view = out[:, target]
+                combine(view, values[:, source], out=view)
+
+    def gather_columns(self, values, start, out):
+        """``out[:] = values[:, index[start:start + len]]`` for ``out`` (k, len), run by run (slices)."""
+        for source, target in self._slices(start, start + out.shape[1]):
+            out[:, source] = values[:, target]
+        return out
+
+
+def phased_runs(indexes, max_period=4, min_mean=MIN_MEAN_AFFINE_RUN):
+    """Indexes of the same length as interleaved runs: every ``period``-th entry of each is :class:`AffineRuns`.
+
+    A grid's particle group that holds two grid rows lists their particles
+    alternately (sorted by grid column): neither its index nor its
+    conditions run evenly, but every second entry does.
+
+    Parameters
+    ----------
+    indexes : sequence of (m,) int
+
+    Returns
+    -------
+    (period, runs) or None
+        The least period (at most ``max_period``) for which every phase
+        ``index[j::period]`` of every index has runs; ``runs[i][j]`` is the
+        AffineRuns of index i, phase j. None where no period does.
+
+    >>> period, runs = phased_runs([np.array([0, 100, 1, 101, 2, 102])], min_mean=3)
+    >>> period, runs[0][1].runs
+    (2, [(0, 3, 100, 1)])
+    """
+    indexes = [np.asarray(index) for index in indexes]
+    for period in range(1, max_period + 1):
+        runs = []
+        for index in indexes:
+            phases = [AffineRuns(index[j::period], min_mean) for j in range(period)]
+            if any(phase.runs is None for phase in phases):
+                break
+            runs.append(phases)
+        else:
+            return period, runs
+    return None
+
+
+def paired_runs(source, target, breaks=(), max_runs=None):
+    """Runs over which two index arrays both step evenly: the pairs as strided slices.
+
+    Parameters
+    ----------
+    source, target : (m,) int
+        Where values are read and where they go, pair by pair.
+    breaks : (b,) int, optional
+        Pairs that begin a run whatever their neighbours (sorted).
+    max_runs : int, optional
+        Give up (return None) beyond this many runs.
+
+    Returns
+    -------
+    list of (source_first, source_step, target_first, target_step, length), or None
+        In the order of the pairs; ``source[i:i + length]`` is ``source_first + source_step *
+        arange(length)``, and so ``target``. Steps are positive (a pair that fits no such run is one
+        of length 1).
+
+    >>> paired_runs(np.array([0, 2, 4, 5, 6]), np.array([10, 19, 28, 3, 4]), breaks=[4])
+    [(0, 2, 10, 9, 3), (5, 1, 3, 1, 1), (6, 1, 4, 1, 1)]
+    """
+    source, target = np.asarray(source), np.asarray(target)
+    m = len(source)
+    if m == 0:
+        return []
+    d_source, d_target = np.diff(source), np.diff(target)
+    if len(breaks):
+        # A step no run can share (negative, and each its own) into every break.
+        d_source[np.asarray(breaks) - 1] = -1 - np.arange(len(breaks))
+    changes = np.flatnonzero((d_source[1:] != d_source[:-1]) | (d_target[1:] != d_target[:-1])) + 1
+    if max_runs is not None and len(changes) // 2 > max_runs:  # a run between two others changes the step twice
+        return None
+    changes = changes.tolist()
+    runs, first = [], 0
+    while first < m:
+        s_step = int(d_source[first]) if first < m - 1 else 1
+        t_step = int(d_target[first]) if first < m - 1 else 1
+        if s_step <= 0 or t_step <= 0:
+            last = first
+        else:
+            k = bisect.bisect_right(changes, first)
+            last = changes[k] if k < len(changes) else m - 1
+        length = last - first + 1
+        runs.append((int(source[first]), s_step if length > 1 else 1, int(target[first]),
+                     t_step if length > 1 else 1, length))
+        first = last + 1
+        if max_runs is not None and len(runs) > max_runs:
+            return None
+    return runs
 
 
 def _affine_runs(index, min_mean):

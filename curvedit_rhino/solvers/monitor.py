@@ -49,8 +49,9 @@ class Monitor:
     the monitor owns the caps, so no solver can hang or run on after NaN.
     """
 
-    def __init__(self, network, *, tol_strain, max_iterations, max_seconds, should_stop=None):
-        self.springs = network.springs
+    def __init__(self, network, *, tol_strain, max_iterations, max_seconds, should_stop=None, springs=None):
+        #: The length term of every spring (``springs``: that of an earlier monitor of the same network).
+        self.springs = network.springs if springs is None else springs
         #: Asked every iteration; True stops as ``cancelled`` (default: the one of :func:`stop_when`).
         self.should_stop = _SHOULD_STOP.get() if should_stop is None else should_stop
         self.tol_strain = tol_strain
@@ -71,23 +72,37 @@ class Monitor:
         self._measured = None
         #: The strain array of :meth:`_strains`, used again at every check.
         self._strain = None
+        #: The two (3, n) force sums of :meth:`_strains`, used again at every check.
+        self._force_buffers = None
+        self._inverse_rest = None  # 1 / rest of every spring (_strains), made at its first call
 
     def new_stage(self):
         """A continuation step begins: the strain may rise again, that is no divergence."""
         self.best = np.inf
 
+    def within_tolerance(self, positions):
+        """Whether the largest strain of these positions is at most the tolerance (nothing is recorded).
+
+        The strains alone, as :meth:`check` measures them: where this is False, :meth:`check` of the
+        same positions does not stop as converged.
+        """
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            strain, _ = self._strains(positions)
+            return _largest_and_squares(strain)[0] <= self.tol_strain
+
     def max_strain(self, positions):
         strain = self.springs.strains(positions)
         return float(np.abs(strain).max()) if np.all(np.isfinite(strain)) else np.inf
 
-    def measure(self, positions, strain=None, force=None):
+    def measure(self, positions, strain=None, force=None, summary=None):
         """(max strain, rms strain, largest residual force) of these positions.
 
-        ``strain``, ``force``: theirs, if known (:meth:`_strains`).
+        ``strain``, ``force``: theirs, if known (:meth:`_strains`); ``summary``: the strains'
+        :func:`_largest_and_squares`, if known.
         """
         if strain is None or force is None:
-            strain, force = self._strains(positions, force=True)
-        largest, squares = _largest_and_squares(strain)
+            strain, force, summary = *self._strains(positions, force=True), None
+        largest, squares = _largest_and_squares(strain) if summary is None else summary
         if not math.isfinite(largest):
             return np.inf, np.inf, np.inf
         return (
@@ -114,11 +129,19 @@ class Monitor:
         if self._strain is None or len(self._strain) != count:
             self._strain = np.empty(count)
         strain = self._strain
+        if force and self._inverse_rest is None:
+            self._inverse_rest = 1.0 / springs.rest  # (the values 1.0 / rest of each piece, made once)
+        inverse_rest = self._inverse_rest
         first, second = springs._first_runs, springs._second_runs
         in_pieces = force and first.runs is not None and second.runs is not None
         pulls = np.empty((3, count)) if force and not in_pieces else None
         if in_pieces:
-            at_first, at_second = np.zeros((3, n)), np.zeros((3, n))
+            # The monitor's own two arrays, zeroed at every check (fresh zero pages cost faults at every check).
+            if self._force_buffers is None or self._force_buffers[0].shape != (3, n):
+                self._force_buffers = (np.empty((3, n)), np.empty((3, n)))
+            at_first, at_second = self._force_buffers
+            at_first.fill(0.0)
+            at_second.fill(0.0)
         for start in range(0, count, PIECE):
             part = slice(start, min(start + PIECE, count))
             vectors = springs.vectors_columns(xt, part)
@@ -127,11 +150,11 @@ class Monitor:
             np.divide(lengths, rest, out=strain[part])
             strain[part] -= 1.0
             if in_pieces:
-                vectors *= (1.0 / rest) * (lengths - rest) / lengths
+                vectors *= inverse_rest[part] * (lengths - rest) / lengths
                 first.add_at(at_first, vectors, part)
                 second.add_at(at_second, vectors, part)
             elif force:
-                np.multiply(vectors, (1.0 / rest) * (lengths - rest) / lengths, out=pulls[:, part])
+                np.multiply(vectors, inverse_rest[part] * (lengths - rest) / lengths, out=pulls[:, part])
         if not force:
             return strain, None
         if in_pieces:
@@ -139,8 +162,8 @@ class Monitor:
             return strain, at_first
         return strain, springs.sum_pulls_columns(n, pulls)
 
-    def _keep_detail(self, positions, seconds, strain=None, force=None):
-        max_s, rms_s, largest = self.measure(positions, strain, force)
+    def _keep_detail(self, positions, seconds, strain=None, force=None, summary=None):
+        max_s, rms_s, largest = self.measure(positions, strain, force, summary)
         self.detail.append((self.iteration, seconds, max_s, rms_s, largest))
 
     def check(self, positions, *, final=True, again=False):
@@ -191,11 +214,12 @@ class Monitor:
             with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
                 # Once, for the stop and the detail.
                 strain, force = self._strains(positions, force=detailed)
-                max_s = _largest_and_squares(strain)[0]
+                summary = _largest_and_squares(strain)
+                max_s = summary[0]
             self.history.append((seconds, max_s))
             if detailed:
                 with np.errstate(invalid="ignore", over="ignore"):
-                    self._keep_detail(positions, seconds, strain, force)
+                    self._keep_detail(positions, seconds, strain, force, summary)
             del strain, force
         detail_now = self.detail[-1][2:] if self.detail and self.detail[-1][0] == self.iteration else None
         self._measured = (max_s, detail_now)

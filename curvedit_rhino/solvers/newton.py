@@ -48,7 +48,7 @@ from .monitor import Monitor
 from .stops import CONVERGED, STALLED
 from ..anchor import align_rigidly
 from ..geometry import pieces as _pieces
-from ..index_runs import MIN_MEAN_RUN, AffineRuns
+from ..index_runs import MIN_MEAN_AFFINE_RUN, MIN_MEAN_RUN, AffineRuns, paired_runs, phased_runs
 
 
 class Conditions:
@@ -99,6 +99,8 @@ class Conditions:
         # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
         self.panels = PanelFlatness(network, self.cells)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
+        self._table_memory = None  # for the sums of a block of J J^T (_table_buffer)
+        self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._layout()
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
@@ -265,12 +267,10 @@ class Conditions:
         group_columns = [group.vertices % columns for group in self.groups]
         bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
         cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
-        total = sum(len(g.conditions) * (len(g.conditions) + 1) // 2 * len(g.vertices) for g in self.groups)
-        # int32: bincount casts a block's at each assembly (in cache), but the table read from memory is
-        # half as long (at 100,000 divisions the assembly is faster so, in the solve) and so is the memory.
-        self.pair_target = np.empty(total, dtype=np.int32)
         self.blocks = []
-        at = 0
+        # Each group's period (its particles interleave so many grid rows), for the blocks' runs.
+        periods = [1 if plan is None else plan[0] for plan in self._phase_plan()]
+        found = []  # per block: (its relative conditions, product rows, size, base, parts), and whether it repeats
         for block in range(len(bounds) - 1):
             parts = []
             for index, (group, cut) in enumerate(zip(self.groups, cuts)):
@@ -291,23 +291,35 @@ class Conditions:
                 continue  # padding alone (no real condition here)
             base = least * (band + 1) + band
             size = (most - least) * (band + 1) + 1
-            start = at
-            for c in real:
-                padding = c >= self.count
-                relative = np.where(padding, 0, c - least).astype(np.int32)
+            relative = [np.where(c >= self.count, -1, c - least).astype(np.int32) for c in real]  # -1: padding
+            product_rows, at = [], 0  # (first product, count, period) of each pair of slots (k, l) of each part
+            for c, (index, _, _) in zip(relative, parts):
                 k_slots, members = c.shape
                 for k in range(k_slots):
-                    rows = (k_slots - k) * members
-                    t = self.pair_target[at:at + rows].reshape(k_slots - k, members)
-                    a, b = relative[k][None, :], relative[k:]
-                    np.maximum(a, b, out=t)
-                    t *= band
-                    t += np.minimum(a, b)
-                    # A padding slot is one of a particle's last rows: a pair with one has it as b.
-                    if padding[k:].any():
-                        t[padding[k:]] = size
-                    at += rows
-            self.blocks.append((start, at, base, size, parts))
+                    product_rows += [(at + other * members, members, periods[index]) for other in range(k_slots - k)]
+                    at += (k_slots - k) * members
+            before = found[-1][0] if found else None
+            # A grid's interior blocks repeat one another: the same conditions relative to their least, so
+            # the same places in their stretches.
+            repeat = (before is not None and before[1] == product_rows and before[2] == size
+                      and all(np.array_equal(a, b) for a, b in zip(before[0], relative)))
+            found.append(((relative, product_rows, size, base, parts, at), repeat))
+        # The places of a block's products are made for the blocks that sum by bincount (a grid's ends); the
+        # runs of a chain of repeating blocks are found once, from its first block's places (kept only where
+        # no runs serve).
+        targets = runs = None
+        for k, ((relative, product_rows, size, base, parts, count), repeat) in enumerate(found):
+            if not repeat:
+                targets = _block_targets(relative, size, band, count)
+                chain = k + 1 < len(found) and found[k + 1][1]
+                runs = _block_runs(targets, size, product_rows) if chain else None
+                if runs is not None:
+                    targets = None
+            if runs is not None and ((base + size - 1) // runs[0] + 1) * runs[0] > self.count * (band + 1):
+                # Its grid columns reach past the band (_add_by_columns would refuse it): by bincount.
+                self.blocks.append((_block_targets(relative, size, band, count), count, base, size, parts, None))
+                continue
+            self.blocks.append((targets, count, base, size, parts, runs))
 
     def _slot_gradients(self, x):
         """Rows of J, one 3-vector per slot, (3, slots + 1): d residual / d particle; the last is zero."""
@@ -392,9 +404,9 @@ class Conditions:
         # zero fill and then an addition of every stretch.
         filled = 0
         # One products array for every block (each block's fits in cache; one allocation, not one a block).
-        workspace = np.empty(max((stop - start for start, stop, *_ in self.blocks), default=0))
-        for start, stop, base, size, parts in self.blocks:
-            products = workspace[:stop - start]
+        workspace = np.empty(max((count for _, count, *_ in self.blocks), default=0))
+        for targets, count, base, size, parts, runs in self.blocks:
+            products = workspace[:count]
             at = 0
             for index, m0, m1 in parts:
                 g = G[index][:, :, m0:m1]
@@ -403,10 +415,14 @@ class Conditions:
                     rows = (k_slots - k) * members
                     np.einsum("in,ikn->kn", g[:, k], g[:, k:], out=products[at:at + rows].reshape(k_slots - k, members))
                     at += rows
-            sums = np.bincount(self.pair_target[start:stop], weights=products, minlength=size + 1)
             if base > filled:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
+            if runs is not None:
+                _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer())
+                filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
+                continue
+            sums = np.bincount(targets, weights=products, minlength=size + 1)
             ab[base:seen] += sums[:seen - base]
             ab[seen:base + size] = sums[seen - base:size]
             filled = max(filled, base + size)
@@ -435,7 +451,11 @@ class Conditions:
         else:
             out = (np.empty if self._in_groups == self.n_points else np.zeros)((3, self.n_points))
         rows = list(out)
-        for group, g in zip(self.groups, G):
+        combine = None if add_to is None else (np.subtract if negate else np.add)
+        for group, g, plan in zip(self.groups, G, self._phase_plan()):
+            if plan is not None:
+                _transpose_phases(out, g, plan, padded, negate and add_to is None, combine)
+                continue
             for part in _pieces(len(group.vertices), TRANSPOSE_PIECE):
                 products = np.einsum("ikn,kn->in", g[:, :, part], np.take(padded, group.conditions[:, part]))
                 index = group.vertices[part]
@@ -454,6 +474,21 @@ class Conditions:
                     row[index] = values
         return out.T
 
+    def _table_buffer(self):
+        """Memory for the sums of the largest block that :func:`_add_by_columns` forms (made once, kept)."""
+        if self._table_memory is None:
+            need = max((((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
+                        for _, _, base, size, _, runs in self.blocks if runs is not None), default=0)
+            self._table_memory = np.empty(need)
+        return self._table_memory
+
+    def _phase_plan(self):
+        """Per group, :func:`..index_runs.phased_runs` of its particles and conditions, or None (made once)."""
+        if self._transpose_plan is None:
+            self._transpose_plan = [phased_runs([group.vertices, *group.conditions], min_mean=MIN_MEAN_PHASE_RUN)
+                                    for group in self.groups]
+        return self._transpose_plan
+
     def jacobian(self, x):
         """J as a scipy sparse matrix (for checks; the solver works with blocks)."""
         import scipy.sparse
@@ -462,6 +497,158 @@ class Conditions:
         rows = np.repeat(self.slot_condition, 3)
         cols = (3 * self.slot_vertex[:, None] + np.arange(3)).ravel()
         return scipy.sparse.csr_matrix((G.ravel(), (rows, cols)), shape=(self.count, 3 * self.n_points))
+
+
+def _block_targets(relative, size, band, count):
+    """Each product's place in its block's stretch of the band, (count,) int32 (:meth:`Conditions._pair_targets`).
+
+    ``relative``: per part, its (k, members) conditions less the block's least, -1 for padding; a product
+    with a padding slot goes to ``size`` (one past the stretch).
+    """
+    targets = np.empty(count, dtype=np.int32)
+    at = 0
+    for c in relative:
+        padding = c < 0
+        c = np.where(padding, 0, c)
+        k_slots, members = c.shape
+        for k in range(k_slots):
+            rows = (k_slots - k) * members
+            t = targets[at:at + rows].reshape(k_slots - k, members)
+            a, b = c[k][None, :], c[k:]
+            np.maximum(a, b, out=t)
+            t *= band
+            t += np.minimum(a, b)
+            # A padding slot is one of a particle's last rows: a pair with one has it as b.
+            if padding[k:].any():
+                t[padding[k:]] = size
+            at += rows
+    return targets
+
+
+def _block_runs(targets, size, product_rows):
+    """A block's products (:meth:`Conditions.normal_matrix`) as strided slices into its stretch, or None.
+
+    Parameters
+    ----------
+    targets : (products,) int
+        Each product's place in the block's stretch of the band; ``size`` for padding (left out).
+    product_rows : list of (first, count, period)
+        The products of each pair of slots (k, l) of a group, in the order they are summed, and the
+        period of its group's particles (:func:`..index_runs.phased_runs`; the grid's two edge rows
+        interleave: 2).
+
+    The products of one row that go to distinct places may be added in any order, and the rows are
+    added one after the other, as bincount sums them: the same sums bit for bit. Each row's real
+    products are taken a phase at a time as runs of evenly stepping pairs
+    (:func:`..index_runs.paired_runs`). None where two runs of a row might meet (checked through
+    their ranges and steps), or where the runs are on average shorter than :data:`MIN_MEAN_PHASE_RUN`
+    (the block is summed by bincount).
+
+    Returns
+    -------
+    list of (source, source_step, target, target_step, length), or None
+    """
+    pieces = [np.arange(first + j, first + count, period) for first, count, period in product_rows
+              for j in range(period)]
+    rows = np.repeat(np.arange(len(product_rows)), [period for *_, period in product_rows])
+    lengths = np.array([len(piece) for piece in pieces])
+    order = np.concatenate(pieces)
+    piece_of = np.repeat(np.arange(len(pieces)), lengths)
+    real = targets[order] != size
+    order, piece_of = order[real], piece_of[real]
+    breaks = np.flatnonzero(np.diff(piece_of)) + 1
+    runs = paired_runs(order, targets[order], breaks, max_runs=len(targets) // MIN_MEAN_PHASE_RUN)
+    if runs is None:
+        return None
+    # Which row each run is of: its first pair's piece.
+    starts = np.cumsum([0] + [length for *_, length in runs[:-1]])
+    run_rows = rows[piece_of[starts]].tolist()
+    by_row = {}
+    for row, run in zip(run_rows, runs):
+        by_row.setdefault(row, []).append(run)
+    # One step for every run of more than one product: a grid column's period in the band.
+    steps = {step for *_, step, length in runs if length > 1}
+    if len(steps) != 1:
+        return None
+    for row_runs in by_row.values():
+        if any(_runs_may_meet(row_runs[a], row_runs[b]) for a in range(len(row_runs)) for b in range(a)):
+            # (A grid's ends: short runs of other steps.) The row's places, looked into.
+            places = np.concatenate([target + step * np.arange(length) for _, _, target, step, length in row_runs])
+            if len(np.unique(places)) != len(places):
+                return None
+    return steps.pop(), runs
+
+
+def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
+    """A block's sums (:meth:`Conditions.normal_matrix`) formed a band entry of the grid column at a time.
+
+    ``runs`` is ``(period, runs)`` of :func:`_block_runs`: each run adds a row of products to one
+    entry of ``period`` consecutive band entries (one grid column's conditions) in consecutive grid
+    columns. The sums are formed in a table (entry, grid column), contiguous along the columns, in
+    the bincount's order, and written into the band (``ab`` flat, ``ab[:filled]`` written) a whole
+    grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
+    sums are never -0.0, so a zero added changes nothing). The block's grid columns lie in the band
+    (:meth:`Conditions._pair_targets` gives runs to no other). ``table_buffer``: memory for the table
+    (made once, :meth:`Conditions._table_buffer`).
+    """
+    period, block_runs = runs
+    first_column, end_column = base // period, (base + size - 1) // period + 1
+    low, high = first_column * period, end_column * period
+    table = table_buffer[:period * (end_column - first_column)].reshape(period, end_column - first_column)
+    table.fill(0.0)
+    for source, source_step, target, _, length in block_runs:
+        place = base + target
+        row = table[place % period, place // period - first_column:][:length]
+        row += products[source:source + source_step * (length - 1) + 1:source_step]
+    before = ab[low:min(filled, high)].copy() if filled > low else None
+    if low > filled:
+        ab[filled:low] = 0.0
+    columns = ab[low:high].reshape(end_column - first_column, period)
+    for at in range(0, len(columns), TRANSPOSE_COLUMNS):  # a transposing copy a cache-sized piece at a time
+        columns[at:at + TRANSPOSE_COLUMNS] = table[:, at:at + TRANSPOSE_COLUMNS].T
+    if before is not None:
+        ab[low:low + len(before)] += before
+
+
+def _runs_may_meet(one, other):
+    """Whether two runs of :func:`_block_runs` might send two products to one place (False: they cannot)."""
+    _, _, t1, s1, n1 = one
+    _, _, t2, s2, n2 = other
+    if t1 + s1 * (n1 - 1) < t2 or t2 + s2 * (n2 - 1) < t1:
+        return False  # apart
+    if n1 == 1 or n2 == 1:
+        (t, _, _), (first, step, count) = ((t1, s1, n1), (t2, s2, n2)) if n1 == 1 else ((t2, s2, n2), (t1, s1, n1))
+        return (t - first) % step == 0 and first <= t <= first + step * (count - 1)
+    if s1 == s2:
+        return (t1 - t2) % s1 == 0  # interleaved: never the same place unless in step
+    return True
+
+
+def _transpose_phases(out, g, plan, padded, negate, combine):
+    """One group's part of :meth:`Conditions.transpose_times` where its particles and conditions run evenly.
+
+    The grid's: each phase's (:func:`..index_runs.phased_runs`) particles and conditions are runs,
+    gathered and scattered as strided slices (no index read, no fancy scatter); each particle's sum is
+    formed as in the plain path, bit for bit. ``out`` (3, n); ``g`` (3, k, particles); ``padded`` the
+    condition values and a zero; ``negate``: write -J^T y; ``combine``: add into ``out`` (a ufunc) or
+    write (None).
+    """
+    period, (vertex_runs, *condition_runs) = plan
+    piece = max(period, TRANSPOSE_PIECE - TRANSPOSE_PIECE % period)  # pieces begin at a multiple of the period
+    gathered = np.empty((g.shape[1], min(piece, g.shape[2])))
+    for part in _pieces(g.shape[2], piece):
+        # The gradients read once, in order (each phase's particles are every period-th of the piece's);
+        # the gathered values and the products, phase by phase, in cache.
+        y_part = gathered[:, :part.stop - part.start]
+        first = part.start // period  # each phase's first particle of the piece, counted in its phase
+        for j in range(period):
+            for k, runs in enumerate(condition_runs):
+                runs[j].gather_columns(padded[None, :], first, y_part[k:k + 1, j::period])
+        products = np.einsum("ikn,kn->in", g[:, :, part], y_part)
+        if negate:
+            np.negative(products, out=products)
+        for j in range(period):
+            vertex_runs[j].scatter_columns(out, products[:, j::period], first, combine)
 
 
 def _sort_runs(values, n):
@@ -531,6 +718,11 @@ class _Gradients(list):
 GROUP_MIN_SLOTS = 4096
 #: Particles of a group that :meth:`Conditions.transpose_times` works at a time (its temporaries in cache).
 TRANSPOSE_PIECE = 4096
+#: :meth:`Conditions.transpose_times` gathers and scatters a group as strided slices where the runs
+#: of its particles and conditions (each phase, :func:`..index_runs.phased_runs`) are this long on average.
+MIN_MEAN_PHASE_RUN = MIN_MEAN_AFFINE_RUN
+#: Grid columns of J J^T's sums copied into the band at a time (:func:`_add_by_columns`).
+TRANSPOSE_COLUMNS = 64
 #: Grid columns whose products J J^T sums at a time (:meth:`Conditions.normal_matrix`).
 BLOCK_COLUMNS = 2048
 
@@ -695,11 +887,11 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
 
     ``first``, optional: the plain step already taken, (trial, r_trial).
 
-    Returns the best point found and its residual (None, None if no point
-    lowers the residual's norm).
+    Returns the best point found, its residual and its merit (None where
+    not measured; None, None, None if no point lowers the residual's norm).
     """
     norm0 = _norm(r)
-    best_x, best_r, best_norm = None, None, norm0
+    best_x, best_r, best_norm, best_merit = None, None, norm0, None
     current, r_current, norm_current = x, r, norm0
     for k in range(max_corrections + 1):
         if k == 0 and first is not None:
@@ -714,14 +906,15 @@ def _corrected_step(conditions, normal, x, r, max_corrections, first=None, enoug
         improving = norm < 0.5 * norm_current
         if norm < best_norm:
             best_x, best_r, best_norm = trial, r_trial, norm
-            if enough > 0.0 and conditions.merit(r_trial) <= enough:
+            best_merit = conditions.merit(r_trial) if enough > 0.0 else None
+            if best_merit is not None and best_merit <= enough:
                 break
         elif k > 0:
             break
         if k > 0 and not improving:
             break
         current, r_current, norm_current = trial, r_trial, norm
-    return best_x, best_r
+    return best_x, best_r, best_merit
 
 
 #: An intermediate continuation stage ends once its largest dimensionless
@@ -861,16 +1054,19 @@ def project(conditions, x, monitor, *, tol_merit, final, stage_iterations=None, 
                 if mu == 0.0 and watchdog is not False:
                     plain = normal.moved(x, r)
                     first = (plain, conditions.residual(plain))
-                trial, r_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first, enough=enough)
-                if (trial is None and first is not None and np.all(np.isfinite(first[1]))
-                        and conditions.merit(first[1]) < WATCHDOG_MERIT):
-                    # The residual rose: take the step unchecked, the watchdog keeps count.
-                    if watchdog is None:
-                        watchdog = (x, r, _norm(r), 0)
-                    trial, r_trial = first
+                trial, r_trial, merit_trial = _corrected_step(conditions, normal, x, r, max_corrections, first=first,
+                                                              enough=enough)
+                if trial is None and first is not None and np.all(np.isfinite(first[1])):
+                    merit_trial = conditions.merit(first[1])
+                    if merit_trial < WATCHDOG_MERIT:
+                        # The residual rose: take the step unchecked, the watchdog keeps count.
+                        if watchdog is None:
+                            watchdog = (x, r, _norm(r), 0)
+                        trial, r_trial = first
                 if trial is not None:
                     x, r = trial, r_trial
-                    merit = conditions.merit(r)
+                    # (The corrections' own merit of it, where they measured it: the same value.)
+                    merit = conditions.merit(r) if merit_trial is None else merit_trial
                     mu = mu / 10.0 if mu > 1e-12 else 0.0
                     break
                 mu = max(mu * 10.0, 1e-8)
@@ -929,11 +1125,12 @@ def solve(problem, *, tol_strain, max_iterations, max_seconds, step_degrees=45.0
     angles = np.asarray(problem.angles, dtype=float)
     hold_angle = problem.hold_angle
     if not hold_angle:
-        # A start that already keeps its lengths (a straight fold) is the answer.
-        if monitor.check(problem.start) == CONVERGED:
+        # A start that already keeps its lengths (a straight fold) is the answer. (Its strains first: a check
+        # also measures the residual forces, for a record the solve then throws away.)
+        if monitor.within_tolerance(problem.start) and monitor.check(problem.start) == CONVERGED:
             return monitor.result(problem.start.copy(), CONVERGED)
         monitor = Monitor(network, tol_strain=tol_strain, max_iterations=max_iterations,
-                          max_seconds=max_seconds)
+                          max_seconds=max_seconds, springs=monitor.springs)
     hold = HeldCreaseAngle(network, angles) if hold_angle else None
     conditions = Conditions(network, fixed=problem.fixed, hold=hold)
     largest = float(np.abs(angles).max()) if len(angles) else 0.0
