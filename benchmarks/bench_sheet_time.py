@@ -2,7 +2,7 @@
 
     python benchmarks/bench_sheet_time.py [--sizes 1000,5000] [--cases strip,ann1,...] [--before REV]
                                           [--after REV] [--repeats 1] [--focus ann1:5000:3]
-                                          [--markdown docs/bench_sheet_time.md]
+                                          [--matrix strip:5000:9] [--markdown docs/bench_sheet_time.md]
 
 The eight drawings the solver's attempts were chosen on (tests/sheet_drawings.py: the strip, the
 annuli with one and two creases, the narrow two-crease band, the fan, the ellipse, the bean, the
@@ -13,7 +13,10 @@ drawing by drawing so that both see the same load. Each row: converged, iteratio
 seconds, the bending energy, the largest strain, the stationarity (the Lagrangian's gradient against
 the bending's), and the form's difference (largest position difference over the sheet's size).
 ``--focus CASE:TRIANGLES:N`` then folds one drawing N more times each way, alternated, for the spread
-of its times and the time per iteration.
+of its times and the time per iteration. ``--matrix CASE:TRIANGLES:N`` times the SQP's Hessian,
+``SheetCurvature.matrix`` (and its dihedral second derivatives, ``hinge_angle_hessian``), of both trees
+on one drawing at random bent positions, one BLAS thread, the least of N calls (each with a fresh
+``SheetCurvature``, so that no kept sum is reused), alternated tree by tree.
 
 The machine is shared: its load (``os.getloadavg()``) is printed with the results; read the ratios.
 """
@@ -32,8 +35,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: The branch's base: the solver before the early finish and the overhead cuts.
-BEFORE = "686ee3b"
+#: The branch's base: the solver with the dihedral Hessian by central differences of the gradient.
+BEFORE = "6f9d5b5"
 
 #: name: (function of tests/sheet_drawings.py, keyword arguments)
 DRAWINGS = {
@@ -101,6 +104,83 @@ def child(root, case, triangles, out):
                       "converged": bool(result.converged), "strain": strain,
                       "stationarity": float(result.stationarity), "triangles": int(len(sheet.faces_vertices)),
                       "early": "restored from the thick sheet at" in result.message, "message": result.message}))
+
+
+def matrix_child(root, case, triangles, count):
+    """Least milliseconds of SheetCurvature.matrix and hinge_angle_hessian (code at ``root``): a JSON line."""
+    sys.path.insert(0, root)
+    from threadpoolctl import threadpool_limits
+
+    from curvedit_rhino.sheet.curvature import SheetCurvature, hinge_angle_hessian
+    from curvedit_rhino.sheet.solve import SheetConditions, _targets
+    from curvedit_rhino.terms import HingeBending
+
+    sheet = sheet_of(root, case, triangles)
+    conditions = SheetConditions(sheet, per_segment=False)
+    conditions.hold.set_targets(_targets(sheet, 1.0))
+    bends = sheet.hinge_bends
+    bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
+    rng = np.random.default_rng(1)
+    x = sheet.vertices_xyz + 0.02 * rng.standard_normal(sheet.vertices_xyz.shape)
+    y = rng.standard_normal(conditions.count)
+    times = {"matrix": [], "hessian": []}
+    with threadpool_limits(1):
+        for _ in range(int(count)):
+            curvature = SheetCurvature(sheet, conditions, bending)
+            tic = time.perf_counter()
+            matrix = curvature.matrix(x, y, 0.3)
+            times["matrix"].append(time.perf_counter() - tic)
+            tic = time.perf_counter()
+            hinge_angle_hessian(x, bending.hinges)
+            times["hessian"].append(time.perf_counter() - tic)
+    out = str(Path(tempfile.gettempdir()) / f"bench_matrix_{os.getpid()}.npy")
+    np.save(out, matrix.toarray() if matrix.shape[0] <= 4000 else matrix.data)
+    print(json.dumps({"matrix_ms": 1e3 * min(times["matrix"]), "hessian_ms": 1e3 * min(times["hessian"]),
+                      "triangles": int(len(sheet.faces_vertices)), "hinges": int(len(bending.hinges)),
+                      "norm": float(abs(matrix).max()), "nnz": int(matrix.nnz), "matrix": out}))
+
+
+def matrix_times(case, size, count, before, after):
+    """SheetCurvature.matrix of both trees on one drawing, alternated: least ms, and the matrices' difference."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        roots = {"before": unpack(before, tmp / "before"), "after": unpack(after, tmp / "after") if after else ROOT}
+        say(f"## SheetCurvature.matrix on {case} at about {size:,} triangles, least of {count} calls, both trees "
+            f"alternated (3 rounds)")
+        say()
+        say(load())
+        say()
+        got = {"before": [], "after": []}
+        for _ in range(3):
+            for name, root in roots.items():
+                env = dict(os.environ, PYTHONPATH=str(root))
+                done = subprocess.run([sys.executable, __file__, "--matrix-child", str(root), case, str(size),
+                                       str(count)], capture_output=True, text=True, env=env, cwd=str(root))
+                if done.returncode:
+                    say(f"{name}: error {done.stderr.strip().splitlines()[-1]}")
+                    return
+                got[name].append(json.loads(done.stdout.strip().splitlines()[-1]))
+        best = {k: {key: min(r[key] for r in v) for key in ("matrix_ms", "hessian_ms")} for k, v in got.items()}
+        first = got["before"][0]
+        say(f"{first['triangles']:,} triangles, {first['hinges']:,} bending hinges, {first['nnz']:,} entries.")
+        say()
+        say("| code | SheetCurvature.matrix ms | hinge_angle_hessian ms (bending hinges) |")
+        say("|---|---|---|")
+        for name in ("before", "after"):
+            say(f"| {name} | {best[name]['matrix_ms']:.1f} | {best[name]['hessian_ms']:.1f} |")
+        say()
+        say(f"Ratio before / after: matrix {best['before']['matrix_ms'] / best['after']['matrix_ms']:.2f}, "
+            f"hinge_angle_hessian {best['before']['hessian_ms'] / best['after']['hessian_ms']:.2f}.")
+        old, new = (np.load(got[k][-1]["matrix"]) for k in ("before", "after"))
+        for k in ("before", "after"):
+            for r in got[k]:
+                Path(r["matrix"]).unlink(missing_ok=True)
+        if old.shape == new.shape:
+            say(f"Largest entry difference over the largest entry: {np.abs(old - new).max() / np.abs(old).max():.1e} "
+                f"(the differences' truncation and roundoff against the exact second derivatives).")
+        say()
+        say(load())
+        say()
 
 
 def run_child(root, case, triangles, out):
@@ -219,12 +299,18 @@ def main(argv=None):
     parser.add_argument("--after", default=None, help="a git revision (default: this tree)")
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--focus", default="ann1:5000:3", help="CASE:TRIANGLES:N, or 'none'")
+    parser.add_argument("--matrix", default="strip:5000:9", help="CASE:TRIANGLES:N, or 'none'")
     parser.add_argument("--markdown", type=Path)
     parser.add_argument("--child", nargs=4, metavar=("ROOT", "CASE", "TRIANGLES", "OUT"), help=argparse.SUPPRESS)
+    parser.add_argument("--matrix-child", nargs=4, metavar=("ROOT", "CASE", "TRIANGLES", "N"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
         root, case, triangles, out = args.child
         return child(root, case, int(triangles), out)
+    if args.matrix_child:
+        root, case, triangles, count = args.matrix_child
+        return matrix_child(root, case, int(triangles), count)
     say("# The sheet solver's time on the eight drawings, before and after (benchmarks/bench_sheet_time.py)")
     say()
     say(f"Python {sys.version.split()[0]}, {os.cpu_count()} cores (shared). {load()}.")
@@ -234,6 +320,9 @@ def main(argv=None):
         "were restored from a rung of the thick sheet's ladder (`early_finish`).")
     say()
     compare(args.cases.split(","), [int(s) for s in args.sizes.split(",")], args.before, args.after, args.repeats)
+    if args.matrix != "none":
+        case, size, count = args.matrix.split(":")
+        matrix_times(case, int(size), int(count), args.before, args.after)
     if args.focus != "none":
         case, size, count = args.focus.split(":")
         focus(case, int(size), int(count), args.before, args.after)
