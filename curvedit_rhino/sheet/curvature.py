@@ -12,12 +12,14 @@ a tension or a compression does to the sheet out of its plane, and the descent i
 
 - A length condition ``(|e|^2 - d^2) / (2 d)`` has the constant Hessian ``[[I, -I], [-I, I]] / d``.
 - A crease row (mean or per edge) is a weighted sum of dihedral angles; the angle's second
-  derivatives are central differences of its analytic gradient (Tamstorf and Grinspun's), vectorised
-  over all hinges: 24 gradient evaluations, checked against finite differences of the gradient in the
-  tests.
+  derivatives are exact: forward-mode derivatives of its analytic gradient (Tamstorf and Grinspun's)
+  along the hinge's 12 coordinates, written out by hand and vectorised over all hinges, hinges last
+  (:func:`hinge_angle_hessian`; its central differences of the gradient, 24 gradient evaluations, are
+  kept as ``method="differences"`` for the tests, which compare the two).
 - Joins and pins are linear.
 
-Every block is summed into one fixed sparse pattern by one ``bincount`` (:class:`BlockPattern`).
+Every block is summed into one fixed sparse pattern by one ``bincount`` (:class:`BlockPattern`), then
+averaged with its transpose (the two halves of a block differ at roundoff).
 """
 from __future__ import annotations
 
