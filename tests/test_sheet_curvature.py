@@ -29,10 +29,7 @@ def bent_hinges(rng, angles):
     width_b, width_c = rng.uniform(0.2, 1.5, (2, h))
     b = np.column_stack([foot_b, -width_b, np.zeros(h)])
     c = np.column_stack([foot_c, width_c * np.cos(angles), width_c * np.sin(angles)])
-    points = []
-    for corner in (a, d, b, c):
-        points.append(corner)
-    corners = np.stack(points, axis=1)  # (h, 4, 3)
+    corners = np.stack([a, d, b, c], axis=1)  # (h, 4, 3)
     for k in range(h):
         corners[k] = corners[k] @ _random_rotation(rng).T + rng.uniform(-3.0, 3.0, 3)
     return corners.reshape(-1, 3), np.arange(4 * h).reshape(h, 4)
