@@ -164,3 +164,18 @@ def test_the_annulus_at_5000_triangles_finishes_early_at_the_same_bending():
     assert "restored from the thick sheet at mu" in early.message
     assert early.iterations <= 0.8 * whole.iterations
     assert bending_of(sheet, early.positions) == pytest.approx(bending_of(sheet, whole.positions), rel=1e-4)
+
+
+@pytest.mark.slow
+def test_a_descent_that_ends_stuck_is_judged_at_its_most_stationary_iterate():
+    # The fan at 5,050 triangles: with the exact Hessian its least-bending steps reach 1.1e-4 of the bending's
+    # gradient (the tolerance is 1e-4), then take a step 70 times longer than the others that lowers the
+    # Lagrangian but lands at 0.27, where no step is accepted. That earlier iterate is at the floor the strain
+    # tolerance leaves (within 10 times the tolerance), so it is the answer, not a stall.
+    sheet = sheet_of(sd.fan(), 5000)
+    result = solve_sheet(sheet, max_seconds=300)
+    assert result.converged, result.message
+    assert result.stationarity <= 1e-3
+    edges = sheet.edges_vertices
+    lengths = np.linalg.norm(result.positions[edges[:, 0]] - result.positions[edges[:, 1]], axis=1)
+    assert np.abs(lengths / sheet.edges_restlength - 1.0).max() <= 1e-9

@@ -602,6 +602,11 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
         g_start = g_now = np.nan
         y = y_hessian = None
         first = stats["iterations"]
+        # The iterate nearest stationary so far (every one is feasible): where the descent ends stuck at a
+        # worse one, the stop is judged there (an accepted step can lower the Lagrangian and still land
+        # where no step is accepted; measured on the fan at 5,050 triangles: 1.1e-4 of the bending's
+        # gradient, then a step 70 times longer than the others, then 0.27 and stuck).
+        best = None
         for step in range(max_steps):
             if max_factors is not None and stats["iterations"] - first >= max_factors:
                 return x, r, MAX_ITERATIONS, g_start, g_now
@@ -634,22 +639,35 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
                               "g": float(np.abs(g).max()), "predicted": float(g @ dx), "step": float(np.abs(dx).max())})
             if g_now <= g_floor or energy == 0.0:
                 return x, r, CONVERGED, g_start, g_now
+            if best is None or g_now / g_floor < best[0]:
+                best = (g_now / g_floor, x, r, g_now, progress["stationarity"])
             accepted, x, r, energy, reason = descend(kkt, x, r, energy, dx, y)
             if reason is not None:
                 return x, r, reason, g_start, g_now
             if not accepted:
-                # No shorter step lowers the Lagrangian: at the floor the strain tolerance leaves (the
-                # tangential progress is then below the changes the feasibility corrections make), or stuck.
-                converged = g_now <= 10.0 * g_floor
-                if not converged and not reliable:
-                    # The multipliers could not be estimated here: measure the gradient's part on the
-                    # conditions' tangent space directly (least-squares multipliers, no residual in the
-                    # right-hand side to amplify), with one more factor.
-                    g_now = projected_gradient(x, g)
-                    progress["stationarity"] = g_now * rtol / g_floor
-                    converged = g_now <= 10.0 * g_floor
+                x, r, converged, g_now = judge_stuck(x, r, g, g_now, g_floor, reliable, best, rtol)
                 return x, r, CONVERGED if converged else STALLED, g_start, g_now
         return x, r, MAX_ITERATIONS, g_start, g_now
+
+    def judge_stuck(x, r, g, g_now, g_floor, reliable, best, rtol):
+        """Where no shorter step lowers the Lagrangian: (x, r, converged, Lagrangian gradient).
+
+        Converged at the floor the strain tolerance leaves (within 10 times the tolerance: the tangential
+        progress is then below the changes the feasibility corrections make); else stuck, unless an earlier
+        iterate (``best``: ratio to the floor, x, r, gradient, stationarity) was at that floor.
+        """
+        converged = g_now <= 10.0 * g_floor
+        if not converged and not reliable:
+            # The multipliers could not be estimated here: measure the gradient's part on the conditions'
+            # tangent space directly (least-squares multipliers, no residual in the right-hand side to
+            # amplify), with one more factor.
+            g_now = projected_gradient(x, g)
+            progress["stationarity"] = g_now * rtol / g_floor
+            converged = g_now <= 10.0 * g_floor
+        if not converged and best is not None and best[0] <= 10.0:
+            _, x, r, g_now, progress["stationarity"] = best
+            converged = True
+        return x, r, converged, g_now
 
     # The thick sheet's KKT matrices share one pattern: QDLDL's ordering and symbolic analysis are kept
     # across its steps (each step's factor is used by that step alone).
