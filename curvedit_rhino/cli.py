@@ -210,6 +210,9 @@ def build_parser():
     sweep.add_argument("--contact-sheet", metavar="FILE.png", help="small labelled previews of every variant "
                                                                   "(needs the plot extra)")
     sweep.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+                       help="fold a division sweep's variants on the Dask cluster at ADDRESS (tcp://HOST:8786; the "
+                            "cluster extra); an angle sweep follows one branch of the fold and runs here")
 
     view = sub.add_parser("view", help="write a self-contained 3-D page of a result's run or sweep (view extra)",
                           description="One HTML file with plotly inside (nothing is fetched when it is opened): the "
@@ -385,7 +388,7 @@ def cmd_sweep(args, stdout, stderr, stdin=None):
     with plan:
         document = _document(plan.read_from)
         run = sweep.sweep_command(document, _prompt(args, document, stdin, stderr), options, angles=angles,
-                                  divisions=divisions)
+                                  divisions=divisions, scheduler=args.scheduler)
         count = 0
         for layer, records in sweep.sweep_records(run, document.unit_system):
             count += len(document.add_records(records, layer))

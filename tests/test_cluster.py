@@ -230,3 +230,52 @@ def test_a_local_batch_does_not_import_dask(tmp_path, samples):
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
                           cwd=Path(__file__).resolve().parent.parent)
     assert done.stdout.split() == ["0", "[]"], done.stderr
+
+
+def test_a_division_sweep_on_the_cluster_writes_what_a_local_one_writes(tmp_path, samples, ready):
+    # The variants are independent: each is one task, and the results come back in the divisions' order.
+    import numpy as np
+    import rhino3dm
+
+    address, client = ready
+    source = tmp_path / "b.3dm"
+    source.write_bytes((samples / "fig10_b.3dm").read_bytes())
+    flags = ("--edge1", "edge1", "--fold", "fold", "--edge2", "edge2", "--angle", "60", "--divisions", "10:30:10")
+    code, out_local, err = run_cli("sweep", source, "-o", tmp_path / "local.3dm", *flags, "--json")
+    assert code == 0, err
+    code, out_remote, err = run_cli("sweep", source, "-o", tmp_path / "remote.3dm", *flags, "--json",
+                                    "--scheduler", address)
+    assert code == 0, err
+    # The variants were tasks of the cluster's (Dask names a task group by its key's prefix).
+    assert "curvedit-sweep" in client.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.task_prefixes))
+    local, remote = json.loads(out_local)["variants"], json.loads(out_remote)["variants"]
+    assert [row["divisions"] for row in remote] == [10, 20, 30]
+    for a, b in zip(local, remote):
+        assert a["layer"] == b["layer"] and a["converged"] and b["converged"]
+        assert b["reached"] == pytest.approx(a["reached"], abs=1e-9)
+
+    def curves(path):
+        model = rhino3dm.File3dm.Read(str(path))
+        layers = {layer.Index: layer.FullPath for layer in model.Layers}
+        out = {}
+        for o in model.Objects:
+            layer, g = layers[o.Attributes.LayerIndex], o.Geometry
+            if "sweep" in layer and hasattr(g, "PointCount"):
+                out[(layer, o.Attributes.Name)] = np.array([[g.Point(i).X, g.Point(i).Y, g.Point(i).Z]
+                                                            for i in range(g.PointCount)])
+        return out
+
+    ours, theirs = curves(tmp_path / "local.3dm"), curves(tmp_path / "remote.3dm")
+    assert ours.keys() == theirs.keys() and len(ours) > 0
+    for key in ours:
+        assert np.allclose(ours[key], theirs[key], atol=1e-9), key
+
+
+def test_an_angle_sweep_with_a_scheduler_is_refused_in_one_line(tmp_path, samples):
+    source = tmp_path / "b.3dm"
+    source.write_bytes((samples / "fig10_b.3dm").read_bytes())
+    code, _, err = run_cli("sweep", source, "--edge1", "edge1", "--fold", "fold", "--edge2", "edge2",
+                           "--angle", "0:60:30", "--scheduler", "tcp://127.0.0.1:9")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert err.startswith("curvedit: error: --scheduler: an angle sweep follows one branch of the fold")
+    assert not (tmp_path / "b.folded.3dm").exists()

@@ -1,5 +1,7 @@
 """``curvedit batch --scheduler ADDRESS``: the batch's files folded on a Dask distributed cluster.
 
+(``curvedit sweep --scheduler`` folds a division sweep's variants there too: :func:`fold_variants`.)
+
 The cluster is Dask's own (``dask scheduler`` and ``dask worker``, or any
 cluster Dask deploys to); this module only submits to it. Each file is one
 task, and the task runs :func:`curvedit_rhino.commands.batch.process_file`,
@@ -145,12 +147,77 @@ def code_digest():
 
 
 def _worker_facts(out_dir, first_input):
-    """What a worker sees (run on each worker before the batch): its code and the shared paths."""
+    """What a worker sees (run on each worker before the batch): its code and the shared paths.
+
+    ``out_dir``, ``first_input``: None where the tasks use no shared path (a sweep's variants).
+    """
     from .. import __version__
 
     return {"version": __version__, "code": code_digest(), "pid": os.getpid(),
-            "out_dir": os.path.isdir(out_dir) and os.access(out_dir, os.W_OK),
-            "input": os.access(first_input, os.R_OK)}
+            "out_dir": out_dir is None or (os.path.isdir(out_dir) and os.access(out_dir, os.W_OK)),
+            "input": first_input is None or os.access(first_input, os.R_OK)}
+
+
+def fold_variant(points, divisions, settings):
+    """One variant of a division sweep on a Dask worker: :func:`curvedit_rhino.api.fold_polylines`, one BLAS thread."""
+    from ..api import fold_polylines
+    from ..threads import blas_threads_for
+
+    with blas_threads_for(0):
+        return fold_polylines(points, divisions=divisions, **settings)
+
+
+def fold_variants(address, points, divisions, settings):
+    """A division sweep's variants folded on the Dask cluster at ``address``, in the order of ``divisions``.
+
+    The variants are independent (each folds from the flat drawing), so each is one task; the curves'
+    sample points go with the tasks, so the workers need no shared path. The workers are checked first,
+    as a batch's are (the same curvedit-rhino code). A variant that raises raises here; Ctrl-C cancels
+    the tasks still queued.
+
+    Parameters
+    ----------
+    address : str
+    points : list of (k, 3) float
+        The curves' samples, as the local sweep folds them.
+    divisions : list of int
+    settings : dict
+        ``fold_polylines``'s other arguments (angle, solver, caps, ...).
+
+    Returns
+    -------
+    list of FoldResult
+
+    Raises
+    ------
+    InputError
+        dask.distributed is not installed, the scheduler cannot be reached, no worker joins, the workers
+        run other code, or a worker died folding a variant.
+    """
+    pool = ClusterPool(address)
+    futures = []
+    try:
+        pool.check(None, None)
+        futures = [pool.client.submit(fold_variant, points, n, settings, key=f"curvedit-sweep-{pool.token}-{n}",
+                                      pure=False, retries=0) for n in divisions]
+        results = []
+        for n, future in zip(divisions, futures):
+            try:
+                results.append(future.result())
+            except pool._distributed.KilledWorker:
+                raise InputError(f"--scheduler {address}: the Dask worker died folding the variant of {n} "
+                                 "divisions (most likely it ran out of memory)") from None
+            except OSError as error:  # the scheduler went away (distributed's CommClosedError is an OSError)
+                raise InputError(f"--scheduler {address}: lost the connection ({error})") from None
+        return results
+    finally:
+        try:
+            unfinished = [future for future in futures if not future.done()]
+            if unfinished:
+                pool.client.cancel(unfinished, force=True)
+        except Exception:  # a scheduler already gone has nothing left to cancel
+            pass
+        pool.close()
 
 
 def _killed_rows(path, error):
@@ -203,7 +270,8 @@ class ClusterPool:
     def check(self, out_dir, first_input):
         """Wait for a worker, then refuse workers of another version or that cannot see the shared paths.
 
-        Sets :attr:`threads`, the worker threads on the cluster (the batch's parallelism).
+        ``out_dir``, ``first_input``: None where the tasks use no shared path. Sets :attr:`threads`, the
+        worker threads on the cluster (the batch's parallelism).
         """
         from .. import __version__
 
@@ -217,7 +285,8 @@ class ClusterPool:
             self.close()
             raise InputError(f"--scheduler {self.address}: lost the connection ({error})") from None
         try:
-            facts = self.client.run(_worker_facts, str(out_dir), str(first_input))
+            facts = self.client.run(_worker_facts, None if out_dir is None else str(out_dir),
+                                    None if first_input is None else str(first_input))
             threads = sum(self.client.nthreads().values())
         except OSError as error:
             self.close()

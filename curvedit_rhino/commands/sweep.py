@@ -58,25 +58,37 @@ class SweepRun:
         return {"sweep": self.name, "variants": self.rows}
 
 
-def sweep_command(document, prompt, options, *, angles=None, divisions=None):
+def sweep_command(document, prompt, options, *, angles=None, divisions=None, scheduler=None):
     """Ask for the curves, fold every variant, gate each; returns a SweepRun.
 
     ``angles``: the angle of every frame (one for all folds); ``divisions``:
     a list of division counts (several: a division sweep at the first angle).
+    ``scheduler``: a Dask scheduler's address; a division sweep's variants, which
+    are independent, are then folded there (:func:`.cluster.fold_variants`).
     """
     from ..api import fold_polylines
     from ..sweep import sweep_angles
 
+    if scheduler is not None and len(divisions) < 2:
+        raise InputError("--scheduler: an angle sweep follows one branch of the fold, each angle starting from the "
+                         "last one's form, so it runs here; --scheduler folds a division sweep's variants "
+                         "(--divisions START:STOP:STEP)")
     curves = ask_curves(prompt)
     points = [document.sample(c) for c in curves]
     names = [c.label for c in curves]
     sweep_name = document.next_run_name("sweep")
     variants, layers, rows = [], [], []
     if len(divisions) > 1:
-        for n in divisions:
-            result = fold_polylines(points, divisions=n, angle=angles[0], solver=options.solver, names=names,
-                                    absolute_tolerance=document.absolute_tolerance, hold_angle=options.hold_angle,
-                                    anchor=options.anchor, **options.caps)
+        settings = dict(angle=angles[0], solver=options.solver, names=names,
+                        absolute_tolerance=document.absolute_tolerance, hold_angle=options.hold_angle,
+                        anchor=options.anchor, **options.caps)
+        if scheduler is not None:
+            from .cluster import fold_variants
+
+            results = fold_variants(scheduler, points, divisions, settings)
+        else:
+            results = [fold_polylines(points, divisions=n, **settings) for n in divisions]
+        for n, result in zip(divisions, results):
             variants.append(FoldRun(inputs=FoldInputs(curves, n, angles[0]), options=options, result=result))
             layers.append(f"{sweep_name}::divisions {n}")
         sweep = None
