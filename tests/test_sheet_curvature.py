@@ -1,7 +1,6 @@
 """The sheet's Lagrangian Hessian: the exact dihedral second derivatives against differences of the gradient."""
 import numpy as np
 import pytest
-import sheet_drawings as sd
 
 from curvedit_rhino.geometry import dihedral
 from curvedit_rhino.sheet.curvature import SheetCurvature, hinge_angle_gradient, hinge_angle_hessian
@@ -99,19 +98,9 @@ def test_unknown_method_is_refused():
 
 
 def _curvature_setup():
-    from test_sheet_model import _small_sheet
+    from test_sheet_model import lagrangian_setup
 
-    from curvedit_rhino.sheet.solve import SheetConditions, _targets
-    from curvedit_rhino.terms import HingeBending
-
-    sheet = _small_sheet(sd.annulus(2))
-    conditions = SheetConditions(sheet, per_segment=True)
-    conditions.hold.set_targets(_targets(sheet, 1.0))
-    bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
-    rng = np.random.default_rng(5)
-    x = sheet.vertices_xyz + 0.05 * rng.standard_normal(sheet.vertices_xyz.shape)
-    y = rng.standard_normal(conditions.count)
-    return sheet, conditions, bending, x, y
+    return lagrangian_setup(per_segment=True, seed=5)
 
 
 def test_matrix_is_the_sum_of_its_blocks():

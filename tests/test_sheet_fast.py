@@ -16,9 +16,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 import sheet_drawings as sd  # noqa: E402
 
 from curvedit_rhino.geometry import dihedral  # noqa: E402
-from curvedit_rhino.sheet import _seam_edges, build_flat_mesh, build_sheet, fit_drawing_plane, linalg  # noqa: E402
+from curvedit_rhino.sheet import flat_sheet, linalg  # noqa: E402
 from curvedit_rhino.sheet.solve import SheetConditions, solve_sheet, solve_sheet_once  # noqa: E402
-from curvedit_rhino.sheet.triangulate import _as_polylines  # noqa: E402
 from curvedit_rhino.terms import HingeBending  # noqa: E402
 from curvedit_rhino.terms.bending import hinge_jacobian, hinge_layout  # noqa: E402
 
@@ -26,14 +25,8 @@ pytest.importorskip("triangle")
 
 
 def sheet_of(drawing, triangles):
-    outlines, holes = _as_polylines(drawing["outlines"], "outline"), _as_polylines(drawing["holes"], "hole")
-    creases = _as_polylines(drawing["creases"], "crease")
-    plane, tol = fit_drawing_plane(outlines, holes, creases, None)
-    mesh = build_flat_mesh(outlines, holes, creases, plane, tol, mesh_size=None, triangles=triangles, joins=(),
-                           snap_tolerance=None)
-    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains,
-                       np.asarray(drawing["angles"], float), crease_closed=mesh.crease_closed,
-                       free_seams=_seam_edges(mesh), joins=mesh.joins)
+    return flat_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                      triangles=triangles)[0]
 
 
 def bent(sheet, seed):

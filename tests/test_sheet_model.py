@@ -192,21 +192,12 @@ def test_two_pieces_share_their_seam_vertices():
 
 
 def _small_sheet(drawing, triangles=60):
-    from curvedit_rhino.sheet import build_flat_mesh, build_sheet, fit_drawing_plane
-    from curvedit_rhino.sheet.triangulate import _as_polylines
-
-    outlines, holes = _as_polylines(drawing["outlines"], "outline"), _as_polylines(drawing["holes"], "hole")
-    creases = _as_polylines(drawing["creases"], "crease")
-    plane, tolerance = fit_drawing_plane(outlines, holes, creases, None)
-    mesh = build_flat_mesh(outlines, holes, creases, plane, tolerance, triangles=triangles)
-    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, np.asarray(drawing["angles"]),
-                       crease_closed=mesh.crease_closed, joins=mesh.joins)
+    return sheet_of(drawing, triangles, free_seams=False)
 
 
-@pytest.mark.parametrize("per_segment", [False, True])
-def test_lagrangian_hessian_matches_finite_differences(per_segment):
-    """SheetCurvature is the Hessian of E/2 + y.c: against central differences of the exact gradient."""
-    from curvedit_rhino.sheet.curvature import SheetCurvature
+def lagrangian_setup(per_segment, seed):
+    """The 2-crease annulus's small sheet, its conditions at the full angles and its bending, and a bent
+    form x with random multipliers y (for the Lagrangian's Hessian)."""
     from curvedit_rhino.sheet.solve import SheetConditions, _targets
     from curvedit_rhino.terms import HingeBending
 
@@ -214,9 +205,18 @@ def test_lagrangian_hessian_matches_finite_differences(per_segment):
     conditions = SheetConditions(sheet, per_segment=per_segment)
     conditions.hold.set_targets(_targets(sheet, 1.0))
     bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     x = sheet.vertices_xyz + 0.05 * rng.standard_normal(sheet.vertices_xyz.shape)
     y = rng.standard_normal(conditions.count)
+    return sheet, conditions, bending, x, y
+
+
+@pytest.mark.parametrize("per_segment", [False, True])
+def test_lagrangian_hessian_matches_finite_differences(per_segment):
+    """SheetCurvature is the Hessian of E/2 + y.c: against central differences of the exact gradient."""
+    from curvedit_rhino.sheet.curvature import SheetCurvature
+
+    sheet, conditions, bending, x, y = lagrangian_setup(per_segment, seed=3)
 
     def gradient(z):
         z = z.reshape(-1, 3)
@@ -295,16 +295,12 @@ def disk(drawing):
     return dict(drawing, holes=[])
 
 
-def sheet_of(d, triangles=300):
-    """The sheet fold_sheet would solve for drawing d (free seams where pieces touch)."""
-    from curvedit_rhino.sheet import _seam_edges, build_flat_mesh, build_sheet, fit_drawing_plane
-    from curvedit_rhino.sheet.triangulate import _as_polylines
+def sheet_of(d, triangles=300, free_seams=True):
+    """The sheet fold_sheet would solve for drawing d (free seams where pieces touch, unless asked not to)."""
+    from curvedit_rhino.sheet import flat_sheet
 
-    outlines, holes, creases = (_as_polylines(d[k], k) for k in ("outlines", "holes", "creases"))
-    plane, tol = fit_drawing_plane(outlines, holes, creases, None)
-    mesh = build_flat_mesh(outlines, holes, creases, plane, tol, triangles=triangles)
-    return build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, d["angles"],
-                       crease_closed=mesh.crease_closed, free_seams=_seam_edges(mesh))
+    return flat_sheet(d["outlines"], d["creases"], d["angles"], holes=d["holes"], triangles=triangles,
+                      free_seams=free_seams)[0]
 
 
 def test_creases_that_alone_bound_a_disk_are_found():

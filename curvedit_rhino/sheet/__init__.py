@@ -177,6 +177,30 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     SheetResult
     """
     from .solve import solve_sheet
+
+    sheet, plane, mesh = flat_sheet(outlines, creases, angles, holes=holes, mesh_size=mesh_size, triangles=triangles,
+                                    joins=joins, absolute_tolerance=absolute_tolerance,
+                                    snap_tolerance=snap_tolerance, free_seams=free_seams)
+    sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
+    solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
+                 max_seconds=max_seconds, max_iterations=max_iterations, perturbation=perturbation, seed=seed,
+                 **solver_options)
+    return make_result(sheet, plane, solve, mesh.crease_chains, with_rulings=rulings)
+
+
+def flat_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, joins=(),
+               absolute_tolerance=None, snap_tolerance=None, free_seams=True):
+    """The flat sheet :func:`fold_sheet` folds: the drawing's plane, its Triangle mesh and the sheet on it.
+
+    The parameters are :func:`fold_sheet`'s (the same checks, the same mesh); studies, benchmarks and
+    tests build their sheets here, so that they solve what the command solves.
+
+    Returns
+    -------
+    sheet : Sheet
+    plane : Plane
+    mesh : the flat mesh (:func:`curvedit_rhino.sheet.triangulate.build_flat_mesh`)
+    """
     from .triangulate import _as_polylines
 
     outlines = _as_polylines(outlines, "outline")
@@ -189,11 +213,7 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     seams = _seam_edges(mesh) if free_seams else None
     sheet = build_sheet(mesh.vertices_2d, mesh.faces_vertices, mesh.crease_chains, values,
                         crease_closed=mesh.crease_closed, free_seams=seams, joins=mesh.joins)
-    sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
-    solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
-                 max_seconds=max_seconds, max_iterations=max_iterations, perturbation=perturbation, seed=seed,
-                 **solver_options)
-    return make_result(sheet, plane, solve, mesh.crease_chains, with_rulings=rulings)
+    return sheet, plane, mesh
 
 
 def _run(solve_sheet, sheet, blas_threads, **options):
@@ -320,4 +340,4 @@ def sheet_fold_document(result, unit_system="None", title="CURVED.IT sheet fold"
                        edges_fold_angle=fold_angle, faces_vertices=sheet.faces_vertices, folded_xyz=result.folded)
 
 
-__all__ = ["Sheet", "SheetResult", "fold_sheet", "make_result", "sheet_fold_document"]
+__all__ = ["Sheet", "SheetResult", "flat_sheet", "fold_sheet", "make_result", "sheet_fold_document"]
