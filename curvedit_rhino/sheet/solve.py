@@ -640,7 +640,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             if g_now <= g_floor or energy == 0.0:
                 return x, r, CONVERGED, g_start, g_now
             if best is None or g_now / g_floor < best[0]:
-                best = (g_now / g_floor, x, r, g_now, progress["stationarity"])
+                best = (g_now / g_floor, x, r, g_now)
             accepted, x, r, energy, reason = descend(kkt, x, r, energy, dx, y)
             if reason is not None:
                 return x, r, reason, g_start, g_now
@@ -654,7 +654,7 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
 
         Converged at the floor the strain tolerance leaves (within 10 times the tolerance: the tangential
         progress is then below the changes the feasibility corrections make); else stuck, unless an earlier
-        iterate (``best``: ratio to the floor, x, r, gradient, stationarity) was at that floor.
+        iterate (``best``: its gradient's ratio to the floor, x, r, gradient) was at that floor.
         """
         converged = g_now <= 10.0 * g_floor
         if not converged and not reliable:
@@ -665,7 +665,8 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
             progress["stationarity"] = g_now * rtol / g_floor
             converged = g_now <= 10.0 * g_floor
         if not converged and best is not None and best[0] <= 10.0:
-            _, x, r, g_now, progress["stationarity"] = best
+            ratio, x, r, g_now = best
+            progress["stationarity"] = ratio * rtol
             converged = True
         return x, r, converged, g_now
 
