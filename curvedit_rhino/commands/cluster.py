@@ -195,11 +195,11 @@ def fold_variants(address, points, divisions, settings):
         run other code, or a worker died folding a variant.
     """
     pool = ClusterPool(address)
-    futures = []
     try:
         pool.check(None, None)
         futures = [pool.client.submit(fold_variant, points, n, settings, key=f"curvedit-sweep-{pool.token}-{n}",
                                       pure=False, retries=0) for n in divisions]
+        pool.futures = dict(zip(futures, divisions))  # what close() cancels where the sweep stops early
         results = []
         for n, future in zip(divisions, futures):
             try:
@@ -209,14 +209,9 @@ def fold_variants(address, points, divisions, settings):
                                  "divisions (most likely it ran out of memory)") from None
             except OSError as error:  # the scheduler went away (distributed's CommClosedError is an OSError)
                 raise InputError(f"--scheduler {address}: lost the connection ({error})") from None
+        pool.futures = {}
         return results
     finally:
-        try:
-            unfinished = [future for future in futures if not future.done()]
-            if unfinished:
-                pool.client.cancel(unfinished, force=True)
-        except Exception:  # a scheduler already gone has nothing left to cancel
-            pass
         pool.close()
 
 
