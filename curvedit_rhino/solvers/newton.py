@@ -439,39 +439,31 @@ class Conditions:
         A piece of each group's particles at a time: the gathered ``y`` and
         the products stay in cache; each coordinate is scattered on its own.
         ``add_to``: positions (n, 3); returned is then ``add_to`` + the
-        result (a new array; ``x - J^T y`` is ``x + (-J^T y)``, bit for bit).
+        result, added into the result's own memory (no second array; ``x -
+        J^T y`` is ``x + (-J^T y)``, bit for bit). (Added at the end, not
+        subtracted piece by piece into a copy of ``x``: the strided
+        read-modify-writes cost half as much again as the whole product.)
         """
         padded = self._scratch(self.count + 1)
         padded[:self.count] = y[:self.count]
         padded[self.count] = 0.0  # padding slots read a zero
         if self._in_groups is None:
             self._in_groups = sum(len(group.vertices) for group in self.groups)
-        if add_to is not None:
-            out = np.array(np.asarray(add_to, dtype=float).T, order="C")  # (3, n), a copy
-        else:
-            out = (np.empty if self._in_groups == self.n_points else np.zeros)((3, self.n_points))
+        out = (np.empty if self._in_groups == self.n_points else np.zeros)((3, self.n_points))
         rows = list(out)
-        combine = None if add_to is None else (np.subtract if negate else np.add)
         for group, g, plan in zip(self.groups, G, self._phase_plan()):
             if plan is not None:
-                _transpose_phases(out, g, plan, padded, negate and add_to is None, combine)
+                _transpose_phases(out, g, plan, padded, negate)
                 continue
             for part in _pieces(len(group.vertices), TRANSPOSE_PIECE):
                 products = np.einsum("ikn,kn->in", g[:, :, part], np.take(padded, group.conditions[:, part]))
                 index = group.vertices[part]
-                if add_to is not None:
-                    # x - J^T y (or + J^T y) in place of the copy: the values of x + (-J^T y).
-                    if negate:
-                        for row, values in zip(rows, products):
-                            row[index] -= values
-                    else:
-                        for row, values in zip(rows, products):
-                            row[index] += values
-                    continue
                 if negate:
                     np.negative(products, out=products)
                 for row, values in zip(rows, products):
                     row[index] = values
+        if add_to is not None:
+            np.add(np.asarray(add_to, dtype=float).T, out, out=out)
         return out.T
 
     def _table_buffer(self):
@@ -624,14 +616,13 @@ def _runs_may_meet(one, other):
     return True
 
 
-def _transpose_phases(out, g, plan, padded, negate, combine):
+def _transpose_phases(out, g, plan, padded, negate):
     """One group's part of :meth:`Conditions.transpose_times` where its particles and conditions run evenly.
 
     The grid's: each phase's (:func:`..index_runs.phased_runs`) particles and conditions are runs,
     gathered and scattered as strided slices (no index read, no fancy scatter); each particle's sum is
     formed as in the plain path, bit for bit. ``out`` (3, n); ``g`` (3, k, particles); ``padded`` the
-    condition values and a zero; ``negate``: write -J^T y; ``combine``: add into ``out`` (a ufunc) or
-    write (None).
+    condition values and a zero; ``negate``: write -J^T y.
     """
     period, (vertex_runs, *condition_runs) = plan
     piece = max(period, TRANSPOSE_PIECE - TRANSPOSE_PIECE % period)  # pieces begin at a multiple of the period
@@ -648,7 +639,7 @@ def _transpose_phases(out, g, plan, padded, negate, combine):
         if negate:
             np.negative(products, out=products)
         for j in range(period):
-            vertex_runs[j].scatter_columns(out, products[:, j::period], first, combine)
+            vertex_runs[j].scatter_columns(out, products[:, j::period], first)
 
 
 def _sort_runs(values, n):
@@ -765,7 +756,7 @@ class NormalEquations:
                 raise np.linalg.LinAlgError("held angle: singular Schur complement")
 
     def moved(self, x, r):
-        """``x + step(r)``, as (n, 3): without held rows, J^T y subtracted from a copy of ``x`` (one array less)."""
+        """``x + step(r)``, as (n, 3): without held rows, ``x`` added into the step's own memory (one array less)."""
         if self.H:
             return x + self.step(r)
         y = self.solver.solve(r)
