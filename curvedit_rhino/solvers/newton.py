@@ -124,7 +124,7 @@ class Conditions:
         r = np.empty(self.count + (self.hold.count if self.hold is not None else 0))
         # A piece at a time: a chain of elementwise passes whose temporaries stay in cache. On a grid the
         # pieces' rows in the band's order are evenly spaced runs: each piece is written there as strided
-        # slices (4.1 ms against 3.1 a residual at 20,000 divisions). Elsewhere, written in the terms'
+        # slices (3.1 ms against 4.1 a residual at 20,000 divisions). Elsewhere, written in the terms'
         # own order into a scratch array, then gathered into the band's order at once (a gather costs
         # half a scatter). The same values either way.
         n_len = len(self.row_len)
