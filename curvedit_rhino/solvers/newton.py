@@ -263,8 +263,8 @@ class Conditions:
         for group in self.groups:
             c = group.conditions
             if c.size:
-                real = c < self.count
-                spread = np.where(real, c, -1).max(axis=0) - np.where(real, c, self.count).min(axis=0)
+                # (Padding reads self.count, above every real condition: the least needs no mask.)
+                spread = np.where(c < self.count, c, -1).max(axis=0) - c.min(axis=0)
                 band = max(band, int(spread.max()))
         self.band = band
         self._pair_targets()
@@ -299,7 +299,7 @@ class Conditions:
             # small numbers (int32 safe in the arithmetic) written straight into the table, no array of
             # absolute positions.
             real = [self.groups[index].conditions[:, m0:m1] for index, m0, m1 in parts]
-            least = min(int(np.where(c < self.count, c, self.count).min()) for c in real)
+            least = min(int(c.min()) for c in real)  # (padding reads self.count: no mask)
             most = max(int(np.where(c < self.count, c, -1).max()) for c in real)
             if most < least:
                 continue  # padding alone (no real condition here)
