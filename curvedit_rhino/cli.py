@@ -136,6 +136,9 @@ def build_parser():
     sheet.add_argument("--per-segment", action="store_true", help="hold every crease edge at its angle, not the "
                                                                   "crease's mean")
     sheet.add_argument("--no-rulings", action="store_true", help="do not trace and write the rulings")
+    sheet.add_argument("--shell-thickness", metavar="T", help="fold the sheet as a thin shell of this thickness "
+                       "(model units), which stretches a little where that lets it bend less (its strain is "
+                       "reported); default: every length kept (isometric)")
 
     report = sub.add_parser("report", help="run several solvers on one drawing and write error against run time",
                             description="Writes error_vs_time.csv, error_vs_time.png (needs matplotlib) and "
@@ -315,7 +318,8 @@ def _fold_sheet(args, stdout, stderr, stdin):
                                  per_segment=args.per_segment, tol_strain=positive(args.tol, "--tol"),
                                  max_seconds=positive(args.max_seconds, "--max-seconds"),
                                  keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
-                                 rulings=not args.no_rulings)
+                                 rulings=not args.no_rulings,
+                                 shell_thickness=positive(args.shell_thickness, "--shell-thickness"))
     from_pattern = args.input.lower().endswith(".fold")
     if from_pattern and args.in_place:
         raise InputError("--in-place: a FOLD crease pattern is read, not written; give -o OUTPUT.3dm")

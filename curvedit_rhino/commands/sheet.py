@@ -46,6 +46,9 @@ class SheetOptions:
     export_fold : str, optional
     rulings : bool
         Trace and write the rulings of the folded form.
+    shell_thickness : float, optional
+        Fold the sheet as a thin shell of this thickness (model units), which stretches a little
+        (its strain is reported); None: the isometric sheet.
     """
 
     mesh_size: float | None = None
@@ -56,10 +59,13 @@ class SheetOptions:
     keep_unconverged: bool = False
     export_fold: str | None = None
     rulings: bool = True
+    shell_thickness: float | None = None
 
     @property
     def solve_options(self):
         options = {"per_segment": self.per_segment, "rulings": self.rulings}
+        if self.shell_thickness is not None:
+            options["thickness"] = self.shell_thickness
         if self.tol_strain is not None:
             options["tol_strain"] = self.tol_strain
         if self.max_seconds is not None:
@@ -99,6 +105,8 @@ class SheetRun(RunOfResult):
             "max_bend_deg": float(r.max_bend),
             "rulings": int(len(r.rulings)),
             "per_segment": self.options.per_segment,
+            "shell_thickness": r.thickness,
+            "rms_strain": float(r.rms_strain),
             "warnings": list(r.warnings),
         }
 
@@ -187,6 +195,10 @@ def sheet_user_text(run, role, index, run_name, units):
         "curvedit.source_holes": ",".join(s["holes"]),
         "curvedit.source_creases": ",".join(s["creases"]),
     }
+    if s["shell_thickness"] is not None:
+        # A shell stretches: its strain is the sheet's own, not a tolerance's.
+        text["curvedit.shell_thickness"] = f"{s['shell_thickness']:.6g}"
+        text["curvedit.rms_strain"] = f"{s['rms_strain']:.6g}"
     if units is not None:
         text["curvedit.units"] = units
     if s["warnings"]:
@@ -245,6 +257,7 @@ def export_sheet_fold(run, path, unit_system, title):
 def describe_sheet(run, *, output, layer, written):
     s = run.summary
     creases = "; ".join(f"{c['min']:.4g} / {c['mean']:.4g} / {c['max']:.4g}" for c in s["crease_angles"])
-    return (f"wrote {written} objects to {output} (layer {layer}); sheet of {s['triangles']} triangles, "
+    thick = "" if s["shell_thickness"] is None else f" (a shell {s['shell_thickness']:g} thick)"
+    return (f"wrote {written} objects to {output} (layer {layer}); sheet{thick} of {s['triangles']} triangles, "
             f"{s['stop_reason']} in {s['iterations']} iterations, {s['seconds']:.3g} s, max strain "
             f"{s['max_strain']:.2e}; crease angles {creases} degrees (min / mean / max)")

@@ -16,8 +16,9 @@ straight lines of the folded sheet come out of the solve
 (True, 60.0, True)
 
 Modules: :mod:`.triangulate` (plane, validation, Triangle), :mod:`.model`
-(the sheet's arrays), :mod:`.solve` (the SQP solver), :mod:`.rulings`,
-:mod:`.fold_input` (FOLD crease patterns in).
+(the sheet's arrays), :mod:`.solve` (the SQP solver), :mod:`.shell` (a sheet
+with a thickness, which stretches a little), :mod:`.rulings`, :mod:`.fold_input`
+(FOLD crease patterns in).
 """
 from __future__ import annotations
 
@@ -66,7 +67,12 @@ class SheetResult:
     warnings : list of str
     stationarity : float
         The Lagrangian's gradient against the bending's (largest components): how near the form is
-        to a least-bending one on the conditions (converged: at most the solver's ``rtol_gradient``).
+        to a least-bending one on the conditions (converged: at most the solver's ``rtol_gradient``);
+        for a sheet with a thickness, its energy's gradient against the bending's.
+    thickness : float or None
+        The sheet's thickness (model units), or None for the isometric sheet.
+    rms_strain : float
+        Root mean square of every edge's strain.
     iterations : int
     seconds : float
     history : (k, 2) float
@@ -102,10 +108,13 @@ class SheetResult:
     plane: Plane = field(repr=False)
     local: np.ndarray = field(repr=False, default=None)
     stationarity: float = float("nan")
+    thickness: float | None = None
+    rms_strain: float = float("nan")
 
     def __repr__(self):
         angles = ", ".join(f"{m:.4g}" for m in self.angle_mean)
-        return (f"SheetResult({len(self.faces_vertices)} triangles, {len(self.crease_chains)} creases at "
+        thick = "" if self.thickness is None else f"{self.thickness:g} thick, "
+        return (f"SheetResult({len(self.faces_vertices)} triangles, {thick}{len(self.crease_chains)} creases at "
                 f"[{angles}] deg, "
                 f"strain {self.max_strain:.2g}, bending {self.bending_energy:.4g}, {self.stop_reason}, "
                 f"{self.iterations} iterations, {self.seconds:.3g} s)")
@@ -136,7 +145,8 @@ def _check_angles(angles, count):
 
 def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, per_segment=False, joins=(),
                tol_strain=1e-9, max_seconds=60.0, max_iterations=2000, absolute_tolerance=None, snap_tolerance=None,
-               free_seams=True, perturbation=1e-6, seed=0, rulings=True, blas_threads=1, **solver_options):
+               free_seams=True, perturbation=1e-6, seed=0, rulings=True, blas_threads=1, thickness=None,
+               **solver_options):
     """Fold a triangulated sheet along crease curves with the least bending.
 
     Parameters
@@ -169,23 +179,46 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
         Trace the rulings of the folded form.
     blas_threads : int or None
         BLAS threads during the solve (threadpoolctl); None leaves them alone.
+    thickness : float, optional
+        Fold a sheet of this thickness (model units), which stretches a little where that lets it
+        bend less (:mod:`.shell`): ``tol_strain`` then does not apply, and the result's
+        ``max_strain`` is the strain it took. None (the default): the isometric sheet.
     **solver_options
-        Passed to :func:`curvedit_rhino.sheet.solve.solve_sheet`.
+        Passed to :func:`curvedit_rhino.sheet.solve.solve_sheet` (or, with ``thickness``,
+        :func:`curvedit_rhino.sheet.shell.solve_thick_sheet`).
 
     Returns
     -------
     SheetResult
     """
-    from .solve import solve_sheet
-
     sheet, plane, mesh = flat_sheet(outlines, creases, angles, holes=holes, mesh_size=mesh_size, triangles=triangles,
                                     joins=joins, absolute_tolerance=absolute_tolerance,
                                     snap_tolerance=snap_tolerance, free_seams=free_seams)
+    return fold_flat_sheet(sheet, plane, mesh.crease_chains, thickness=thickness, per_segment=per_segment,
+                           tol_strain=tol_strain, blas_threads=blas_threads, rulings=rulings, max_seconds=max_seconds,
+                           max_iterations=max_iterations, perturbation=perturbation, seed=seed, **solver_options)
+
+
+def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=False, tol_strain=1e-9,
+                    blas_threads=1, rulings=True, **solver_options):
+    """Fold a flat sheet (of :func:`flat_sheet`, or a FOLD pattern's): the isometric sheet, or with
+    ``thickness`` the thick one; the parameters are :func:`fold_sheet`'s.
+
+    Returns
+    -------
+    SheetResult
+    """
+    if thickness is not None:
+        from .shell import solve_thick_sheet
+
+        # A sheet that stretches folds a disk at any angles: the isometric refusal does not apply.
+        solve = _run(solve_thick_sheet, sheet, blas_threads, thickness, per_segment=per_segment, **solver_options)
+        return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings, thickness=thickness)
+    from .solve import solve_sheet
+
     sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
-    solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
-                 max_seconds=max_seconds, max_iterations=max_iterations, perturbation=perturbation, seed=seed,
-                 **solver_options)
-    return make_result(sheet, plane, solve, mesh.crease_chains, with_rulings=rulings)
+    solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
+    return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings)
 
 
 def flat_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, joins=(),
@@ -216,13 +249,13 @@ def flat_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     return sheet, plane, mesh
 
 
-def _run(solve_sheet, sheet, blas_threads, **options):
+def _run(solve_sheet, sheet, blas_threads, *args, **options):
     if blas_threads is None:
-        return solve_sheet(sheet, **options)
+        return solve_sheet(sheet, *args, **options)
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(blas_threads):
-        return solve_sheet(sheet, **options)
+        return solve_sheet(sheet, *args, **options)
 
 
 def _seam_edges(mesh):
@@ -239,8 +272,8 @@ def _seam_edges(mesh):
     return key[1:][same]
 
 
-def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
-    """The SheetResult of a solve (positions mapped back to the drawing)."""
+def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickness=None):
+    """The SheetResult of a solve (positions mapped back to the drawing); ``thickness``: the thick sheet's."""
     from .rulings import trace_rulings
 
     x = solve.positions
@@ -254,7 +287,7 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
         means.append(float(np.sum(weight * values) / np.sum(weight)))
         requested.append(float(np.sum(weight * sheet.crease_targets[k]) / np.sum(weight)))
     warnings = list(solve.warnings)
-    for k in sheet.disk_creases() if solve.converged else ():
+    for k in sheet.disk_creases() if solve.converged and thickness is None else ():
         # A smooth sheet reaches 0 degrees somewhere along such a crease (Sheet.disk_creases says why).
         least = float(np.abs(angles[sheet.crease_hinges(k)]).min())
         if least > DISK_FLAT_DEGREES:
@@ -271,7 +304,8 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
                             f"curves more sharply than the mesh resolves, and the form and its bending change with "
                             f"the mesh (docs/sheet_closed_crease.md): compare with a finer mesh size")
     bends = angles[sheet.hinge_bends]
-    strain = float(np.abs(sheet.springs.strains(x)).max())
+    strains = np.abs(sheet.springs.strains(x))
+    strain = float(strains.max())
     from ..terms import HingeBending
 
     energy = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends]).energy(x)
@@ -307,6 +341,8 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True):
         sheet=sheet,
         plane=plane,
         local=x,
+        thickness=thickness,
+        rms_strain=float(np.sqrt(np.mean(strains**2))),
     )
 
 
@@ -340,4 +376,5 @@ def sheet_fold_document(result, unit_system="None", title="CURVED.IT sheet fold"
                        edges_fold_angle=fold_angle, faces_vertices=sheet.faces_vertices, folded_xyz=result.folded)
 
 
-__all__ = ["Sheet", "SheetResult", "flat_sheet", "fold_sheet", "make_result", "sheet_fold_document"]
+__all__ = ["Sheet", "SheetResult", "flat_sheet", "fold_flat_sheet", "fold_sheet", "make_result",
+           "sheet_fold_document"]

@@ -154,15 +154,15 @@ def sheet_from_fold(source):
 def fold_fold_pattern(source, *, tol_strain=1e-9, max_seconds=60.0, blas_threads=1, rulings=True, **options):
     """Fold a FOLD crease pattern with the sheet model (each M/V edge held at its own angle).
 
+    ``options`` as for :func:`curvedit_rhino.sheet.fold_flat_sheet` (``thickness`` among them).
+
     Returns
     -------
     SheetResult
     """
-    from . import DISK_FLAT_DEGREES, _run, make_result
-    from .solve import solve_sheet
+    from . import fold_flat_sheet
 
     sheet, plane, chains = sheet_from_fold(source)
     options.setdefault("per_segment", True)
-    sheet.refuse_unfoldable_disks(options["per_segment"], DISK_FLAT_DEGREES)
-    solve = _run(solve_sheet, sheet, blas_threads, tol_strain=tol_strain, max_seconds=max_seconds, **options)
-    return make_result(sheet, plane, solve, chains, with_rulings=rulings)
+    return fold_flat_sheet(sheet, plane, chains, tol_strain=tol_strain, max_seconds=max_seconds,
+                           blas_threads=blas_threads, rulings=rulings, **options)

@@ -1,0 +1,283 @@
+"""A sheet of finite thickness: least bending plus a little stretching.
+
+The isometric sheet (:mod:`.solve`) keeps every edge length to ``tol_strain``.
+A real sheet of thickness ``t`` stretches a little where that lets it bend
+less. A thin plate's energy is ``B int |kappa|^2 + S int |eps|^2`` with
+``S / B = 12 / t^2`` (Kirchhoff's plate, Poisson's ratio left out). Here the
+bending is the same hinge energy ``sum w theta^2`` (about ``int kappa^2``: on
+a triangulated cylinder it is 1.08 to 1.15 times that, measured) and the
+stretching is edge springs weighted by the area each stands for (``a_e``, a
+third of each triangle beside it), so the energy minimised is
+
+    P(x) = sum w theta^2 + (12 / t^2) sum_e a_e eps_e^2,
+
+``eps_e`` each edge's strain, with the creases' angles, the joins and the
+pins held by stiff penalty rows (``HARD``). Since ``a_e`` scales with the
+area, ``t`` means the same sheet on every mesh: its bending converges on
+refinement where the isometric sheet's does not (docs/sheet_thickness.md),
+and it folds what no isometric form of the mesh reaches (the 3-crease
+pleated annulus). The strain it takes is reported, never hidden: the
+result's ``max_strain`` is the sheet's, not a tolerance's.
+
+The steps are those of the isometric solver's thick sheet (the KKT system of
+:class:`curvedit_rhino.sheet.solve.KKT` with ``delta = 1 / HARD`` and the
+rows scaled), the angles reached in steps of ``step_degrees``: Gauss-Newton
+while the energy falls fast, then Newton with the exact Hessian of ``P``
+(:class:`curvedit_rhino.sheet.curvature.SheetCurvature`, shifted until the
+factor's inertia says it is positive definite), which converges at second
+order to a minimum. Converged: the largest component of ``P``'s gradient
+below ``rtol_gradient`` of the bending's own.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse
+
+from ..errors import InputError
+from ..solvers.monitor import Monitor
+from ..solvers.stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
+from ..terms import HingeBending
+from . import linalg
+from .curvature import SheetCurvature
+from .solve import KKT, SheetConditions, SheetSolve, _targets, _unpivoted
+
+#: The penalty of the rows that are held, not stretched (crease angles in radians, joins and pins in
+#: lengths over the mean edge): their error is the force on them over this (below 1e-7 radians on the test
+#: drawings). Stiffer rows raise the floor of the gradient's roundoff, HARD times the residuals' (1e10 left
+#: 1e-6 to 7e-5 of the bending's gradient on the test drawings, measured).
+HARD = 1e8
+
+#: The least diagonal shift of Newton's matrix (relative to the bending's mean diagonal) tried for inertia.
+MIN_SHIFT = 1e-10
+
+#: Steps of the full angles' minimisation that lower P by less than this (relative) count as no progress.
+NO_PROGRESS = 1e-14
+
+#: Plate stretching over bending stiffness, times t^2 (Kirchhoff: 12 / t^2, Poisson's ratio left out).
+PLATE_RATIO = 12.0
+
+
+def check_thickness(thickness, size):
+    """The thickness as a float, or InputError: positive, finite and below the sheet's size."""
+    try:
+        value = float(thickness)
+    except (TypeError, ValueError):
+        raise InputError(f"thickness {thickness!r}: must be a number (model units)") from None
+    if not np.isfinite(value) or value <= 0:
+        raise InputError(f"thickness {thickness!r}: must be a positive length (model units)")
+    if value >= 0.1 * size:
+        raise InputError(f"thickness {value:g}: is not thin against the sheet's size {size:.3g} (a plate's energy "
+                         f"needs a thickness below a tenth of it)")
+    return value
+
+
+def edge_areas(sheet):
+    """(m,) float: the flat area each edge stands for, a third of each triangle beside it (sums to the area)."""
+    flat = sheet.vertices_xyz[:, :2]
+    corners = flat[sheet.faces_vertices]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    faces = sheet.edges_faces
+    both = np.where(faces >= 0, area[np.maximum(faces, 0)], 0.0)
+    return both.sum(axis=1) / 3.0
+
+
+def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, max_iterations=2000,  # noqa: C901
+                      step_degrees=10.0, perturbation=1e-6, seed=0, rtol_gradient=1e-5, stage_steps=10,
+                      stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, factorizer="auto", trace=None):
+    """Fold a sheet of thickness ``thickness`` to its creases' angles (see the module docstring).
+
+    Parameters
+    ----------
+    sheet : Sheet
+    thickness : float
+        Model units.
+    per_segment : bool
+        Hold every crease edge's angle, not each crease's mean.
+    max_seconds, max_iterations : caps.
+    step_degrees : float
+        Longest step of the angle continuation.
+    perturbation, seed : the seeded normal noise at the flat start (symmetry breaking).
+    rtol_gradient : float
+        Converged when P's gradient is below this fraction of the bending's (largest components).
+    stage_steps, stage_rtol : int, float
+        Gauss-Newton steps per continuation step at most, and the relative fall of P below which a
+        step ends early.
+    newton_below : float
+        At the full angles, the relative fall of P below which Newton's exact Hessian takes over.
+    lam : float
+        Relative damping of M (1e-8, the isometric solver's, slowed a free seam's nearly flat mode to 400
+        steps on the two-piece drawing; 1e-10 takes 26).
+    factorizer : str
+        As for :func:`curvedit_rhino.sheet.solve.solve_sheet_once`.
+    trace : callable, optional
+        ``trace("shell", values)`` after every step (a diagnostic).
+
+    Returns
+    -------
+    SheetSolve
+        ``history``: seconds against max strain; ``stationarity``: P's gradient against the bending's.
+    """
+    t0 = time.perf_counter()
+    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    thickness = check_thickness(thickness, size)
+    conditions = SheetConditions(sheet, per_segment=per_segment)
+    bends = sheet.hinge_bends
+    bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
+    hessian = SheetCurvature(sheet, conditions, bending)
+    monitor = Monitor(sheet, tol_strain=np.inf, max_iterations=max_iterations, max_seconds=max_seconds)
+    # Row weights: P = E + HARD * |weight * scaled residual|^2, the lengths' weight giving (12 / t^2) a_e.
+    weight = np.ones(conditions.count)
+    lengths = conditions.slices["lengths"]
+    weight[lengths] = np.sqrt(PLATE_RATIO * edge_areas(sheet) / (thickness**2 * HARD))
+    row_scale = weight / conditions.scale
+    stats = {"iterations": 0, "factor_seconds": 0.0}
+    reuse = {"gauss-newton": {}, "newton": {}}
+    shift = [0.0]
+
+    def residual(x):
+        return row_scale * conditions.residual(x)
+
+    def energy(x, r=None):
+        r = residual(x) if r is None else r
+        return bending.energy(x) + HARD * float(r @ r), r
+
+    def gradients(x, r):
+        """(Jb or None, Js, the bending's gradient g, P's gradient), both halved as the KKT system takes them."""
+        Jb = bending.jacobian(x) if len(bending.hinges) else None
+        Js = linalg.scale_rows(conditions.jacobian(x), row_scale)
+        g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
+        return Jb, Js, g, g + HARD * (Js.T @ r)
+
+    def stationarity_of(g, gradient):
+        floor = float(np.abs(g).max()) if len(g) else 0.0
+        return float(np.abs(gradient).max()) / floor if floor > 0 else 0.0
+
+    def step_factor(x, r, Jb, Js, newton):
+        """The KKT factor at x, Gauss-Newton or Newton (inertia-shifted); None where none factors."""
+        tic = time.perf_counter()
+        kkt = None
+        if newton and Jb is not None:
+            scale = float(np.asarray(Jb.multiply(Jb).sum(axis=0)).mean()) or 1.0
+            # The Hessian of P / 2: each penalty row's tension is HARD times its weighted residual.
+            tension = HARD * r * row_scale
+            for _ in range(24):
+                M = hessian.matrix(x, tension, diagonal=(lam + shift[0]) * scale)
+                stats["iterations"] += 1
+                try:
+                    kkt = KKT(M, Js, 1.0 / HARD, factorizer=_unpivoted(factorizer), reuse=reuse["newton"])
+                except RuntimeError:
+                    kkt = None
+                if kkt is not None and not (kkt.kept and kkt.zero_pivot()) and kkt.inertia_ok():
+                    break
+                kkt = None
+                # The smallest shift that gives the right inertia (a mechanism's zero mode, as at a free
+                # seam, needs one only just above roundoff): from MIN_SHIFT up tenfold, tried a tenth lower
+                # at the next step.
+                shift[0] = MIN_SHIFT if shift[0] == 0.0 else 10.0 * shift[0]
+            shift[0] = shift[0] / 10.0 if shift[0] > MIN_SHIFT else 0.0
+        else:
+            if Jb is not None:
+                H = linalg.gram(Jb)
+                M = linalg.plus_diagonal(H, lam * (float(H.diagonal().mean()) or 1.0))
+            else:  # every interior edge a crease: no bending, the smallest step
+                M = scipy.sparse.identity(3 * len(x), format="csc")
+            stats["iterations"] += 1
+            try:
+                kkt = KKT(M, Js, 1.0 / HARD, factorizer=factorizer, reuse=reuse["gauss-newton"])
+            except RuntimeError:
+                kkt = None
+        stats["factor_seconds"] += time.perf_counter() - tic
+        return kkt
+
+    def descend(x, value, r, newton):
+        """One step from x: (x, value, r, relative fall, stationarity at the start x, moved)."""
+        Jb, Js, g, gradient = gradients(x, r)
+        stationarity = stationarity_of(g, gradient)
+        kkt = step_factor(x, r, Jb, Js, newton)
+        if kkt is None:
+            return x, value, r, 0.0, stationarity, False
+        dx, _ = kkt.solve(g, r)
+        alpha = 1.0
+        for _ in range(30):
+            trial = x + alpha * dx.reshape(-1, 3)
+            v_trial, r_trial = energy(trial)
+            if np.isfinite(v_trial) and v_trial < value:
+                fall = (value - v_trial) / max(abs(value), 1e-300)
+                if trace is not None:
+                    trace("shell", {"value": v_trial, "alpha": alpha, "newton": newton, "fall": fall, "shift": shift[0],
+                                    "stationarity": stationarity, "strain": monitor.max_strain(trial)})
+                return trial, v_trial, r_trial, fall, stationarity, True
+            alpha *= 0.5
+        return x, value, r, 0.0, stationarity, False
+
+    flat = sheet.vertices_xyz
+    x = flat.copy()
+    x[:, 2] += perturbation * size * np.random.default_rng(seed).standard_normal(len(x))
+    largest = max((float(np.abs(t).max()) for t in sheet.crease_targets if len(t)), default=0.0)
+    count = max(1, int(np.ceil(largest / step_degrees)))
+    reason, stationarity, stages = None, np.nan, 0
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        for fraction in np.arange(1, count + 1) / count:
+            conditions.hold.set_targets(_targets(sheet, fraction))
+            monitor.new_stage()
+            stages += 1
+            value, r = energy(x)
+            last = fraction == 1.0
+            newton = False
+            idle = 0  # steps in a row that lowered P by less than NO_PROGRESS
+            for _ in range(max_iterations if last else stage_steps):
+                reason = monitor.check(x, final=False)
+                if reason is not None:
+                    break
+                if last:
+                    stationarity = stationarity_of(*gradients(x, r)[2:])
+                    if stationarity <= rtol_gradient:
+                        reason = CONVERGED
+                        break
+                x, value, r, fall, _, moved = descend(x, value, r, newton)
+                if not moved:
+                    # Where a Gauss-Newton step finds no descent, Newton's may; where Newton's does not
+                    # either, the form is as stationary as floating point lets P show.
+                    if last and not newton:
+                        newton = True
+                        continue
+                    reason = STALLED if last else None
+                    break
+                if last and fall < newton_below:
+                    newton = True
+                idle = idle + 1 if fall < NO_PROGRESS else 0
+                if last and idle >= 3:
+                    # At the floor roundoff leaves: as stationary as P can show.
+                    stationarity = stationarity_of(*gradients(x, r)[2:])
+                    reason = CONVERGED if stationarity <= rtol_gradient else STALLED
+                    break
+                if not last and fall < stage_rtol:
+                    break
+            if reason is not None:
+                break
+    final = monitor.check(x, final=False)
+    if final in (CANCELLED, DIVERGED) or (final is not None and reason is None):
+        reason = final
+    strain = monitor.last
+    if reason == CONVERGED:
+        message = (f"converged: a sheet {thickness:g} thick, max strain {strain:.3g}, bending "
+                   f"{bending.energy(x):.4g}, stationarity {stationarity:.2g}, {stages} continuation steps, "
+                   f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
+    elif reason in (MAX_SECONDS, MAX_ITERATIONS):
+        message = (f"not converged: stopped on {reason} (stationarity {stationarity:.2g}, {rtol_gradient:g} to "
+                   f"converge), max strain {strain:.3g}")
+    elif reason == DIVERGED:
+        message = f"diverged: the strain grew to {strain:.3g}"
+    elif reason == CANCELLED:
+        message = "cancelled"
+    else:
+        reason = STALLED
+        message = (f"stalled: no step lowers the energy further (stationarity {stationarity:.2g}, "
+                   f"{rtol_gradient:g} to converge), max strain {strain:.3g}")
+    history = np.array(monitor.history, dtype=float).reshape(-1, 2)
+    return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason, message=message,
+                      iterations=stats["iterations"], history=history, stationarity=stationarity, stages=stages,
+                      reached=1.0 if reason == CONVERGED else 0.0, factor_seconds=stats["factor_seconds"])
