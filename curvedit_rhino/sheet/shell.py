@@ -85,7 +85,7 @@ def edge_areas(sheet):
 
 
 def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, max_iterations=2000,  # noqa: C901
-                      step_degrees=10.0, perturbation=1e-6, seed=0, rtol_gradient=1e-5, stage_steps=10,
+                      step_degrees=10.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, stage_steps=10,
                       stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, factorizer="auto", trace=None):
     """Fold a sheet of thickness ``thickness`` to its creases' angles (see the module docstring).
 
@@ -101,7 +101,9 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         Longest step of the angle continuation.
     perturbation, seed : the seeded normal noise at the flat start (symmetry breaking).
     rtol_gradient : float
-        Converged when P's gradient is below this fraction of the bending's (largest components).
+        Converged when P's gradient is below this fraction of the bending's (largest components): 1e-4,
+        as the isometric solver's (Newton's steps usually end far below it; the floor roundoff leaves
+        is 1e-7 to 1e-5 on the test drawings).
     stage_steps, stage_rtol : int, float
         Gauss-Newton steps per continuation step at most, and the relative fall of P below which a
         step ends early.
