@@ -52,6 +52,10 @@ HARD = 1e8
 #: The least diagonal shift of Newton's matrix (relative to the bending's mean diagonal) tried for inertia.
 MIN_SHIFT = 1e-10
 
+#: Relative changes of P below this are within its roundoff (its terms' sums; measured: falls of 1e-15 to
+#: 5e-15 while the gradient still fell fourfold, on the fan).
+ROUNDOFF = 1e-12
+
 #: Steps of the full angles' minimisation that lower P by less than this (relative) count as no progress.
 NO_PROGRESS = 1e-14
 
@@ -82,6 +86,48 @@ def edge_areas(sheet):
     faces = sheet.edges_faces
     both = np.where(faces >= 0, area[np.maximum(faces, 0)], 0.0)
     return both.sum(axis=1) / 3.0
+
+
+class ShellEnergy:
+    """The energy P(x) of a sheet of thickness t (see the module docstring), halved as the KKT steps take it.
+
+    ``P = E + HARD |r|^2`` with ``r`` the conditions' residuals scaled and weighted (:meth:`residual`):
+    the lengths' rows weighted to give ``(12 / t^2) a_e eps_e^2``, the held rows' to give ``HARD`` times
+    their squared error.
+    """
+
+    def __init__(self, sheet, thickness, per_segment=False):
+        self.conditions = SheetConditions(sheet, per_segment=per_segment)
+        self.bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
+        self.curvature = SheetCurvature(sheet, self.conditions, self.bending)
+        weight = np.ones(self.conditions.count)
+        weight[self.conditions.slices["lengths"]] = np.sqrt(PLATE_RATIO * edge_areas(sheet) / (thickness**2 * HARD))
+        #: Each condition's residual times this is its row of r.
+        self.row_scale = weight / self.conditions.scale
+
+    def residual(self, x):
+        """(rows,) float: r at positions x (n, 3)."""
+        return self.row_scale * self.conditions.residual(x)
+
+    def value(self, x, r=None):
+        """(P, r) at x."""
+        r = self.residual(x) if r is None else r
+        return self.bending.energy(x) + HARD * float(r @ r), r
+
+    def gradients(self, x, r):
+        """(Jb or None, Js, g, gradient): the bending's and the rows' Jacobians, and the gradients of E / 2
+        and of P / 2, (3n,) each."""
+        Jb = self.bending.jacobian(x) if len(self.bending.hinges) else None
+        Js = linalg.scale_rows(self.conditions.jacobian(x), self.row_scale)
+        g = Jb.T @ self.bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
+        return Jb, Js, g, g + HARD * (Js.T @ r)
+
+    def newton_matrix(self, x, r, diagonal=0.0):
+        """The Hessian of P / 2 less ``HARD Js^T Js`` (which the KKT system adds), plus ``diagonal``: (3n, 3n) CSC.
+
+        Each row's curvature enters with its tension, HARD times its weighted residual times its weight.
+        """
+        return self.curvature.matrix(x, HARD * r * self.row_scale, diagonal=diagonal)
 
 
 def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, max_iterations=2000,  # noqa: C901
@@ -125,33 +171,12 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     t0 = time.perf_counter()
     size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
     thickness = check_thickness(thickness, size)
-    conditions = SheetConditions(sheet, per_segment=per_segment)
-    bends = sheet.hinge_bends
-    bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
-    hessian = SheetCurvature(sheet, conditions, bending)
+    shell = ShellEnergy(sheet, thickness, per_segment=per_segment)
     monitor = Monitor(sheet, tol_strain=np.inf, max_iterations=max_iterations, max_seconds=max_seconds)
-    # Row weights: P = E + HARD * |weight * scaled residual|^2, the lengths' weight giving (12 / t^2) a_e.
-    weight = np.ones(conditions.count)
-    lengths = conditions.slices["lengths"]
-    weight[lengths] = np.sqrt(PLATE_RATIO * edge_areas(sheet) / (thickness**2 * HARD))
-    row_scale = weight / conditions.scale
     stats = {"iterations": 0, "factor_seconds": 0.0}
     reuse = {"gauss-newton": {}, "newton": {}}
     shift = [0.0]
-
-    def residual(x):
-        return row_scale * conditions.residual(x)
-
-    def energy(x, r=None):
-        r = residual(x) if r is None else r
-        return bending.energy(x) + HARD * float(r @ r), r
-
-    def gradients(x, r):
-        """(Jb or None, Js, the bending's gradient g, P's gradient), both halved as the KKT system takes them."""
-        Jb = bending.jacobian(x) if len(bending.hinges) else None
-        Js = linalg.scale_rows(conditions.jacobian(x), row_scale)
-        g = Jb.T @ bending.residual(x) if Jb is not None else np.zeros(3 * len(x))
-        return Jb, Js, g, g + HARD * (Js.T @ r)
+    energy, gradients = shell.value, shell.gradients
 
     def stationarity_of(g, gradient):
         floor = float(np.abs(g).max()) if len(g) else 0.0
@@ -163,10 +188,8 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         kkt = None
         if newton and Jb is not None:
             scale = float(np.asarray(Jb.multiply(Jb).sum(axis=0)).mean()) or 1.0
-            # The Hessian of P / 2: each penalty row's tension is HARD times its weighted residual.
-            tension = HARD * r * row_scale
             for _ in range(24):
-                M = hessian.matrix(x, tension, diagonal=(lam + shift[0]) * scale)
+                M = shell.newton_matrix(x, r, diagonal=(lam + shift[0]) * scale)
                 stats["iterations"] += 1
                 try:
                     kkt = KKT(M, Js, 1.0 / HARD, factorizer=_unpivoted(factorizer), reuse=reuse["newton"])
@@ -202,6 +225,15 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         if kkt is None:
             return x, value, r, 0.0, stationarity, False
         dx, _ = kkt.solve(g, r)
+        if newton:
+            # Near the minimum P's changes sink below its roundoff, and a line search on P alone would halve
+            # a good Newton step to nothing: a full step that leaves P within roundoff is taken where it
+            # lowers the gradient instead.
+            trial = x + dx.reshape(-1, 3)
+            v_trial, r_trial = energy(trial)
+            if np.isfinite(v_trial) and abs(v_trial - value) <= ROUNDOFF * abs(value) \
+                    and stationarity_of(*gradients(trial, r_trial)[2:]) < stationarity:
+                return trial, v_trial, r_trial, max((value - v_trial) / abs(value), 0.0), stationarity, True
         alpha = 1.0
         for _ in range(30):
             trial = x + alpha * dx.reshape(-1, 3)
@@ -223,7 +255,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     reason, stationarity, stages = None, np.nan, 0
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for fraction in np.arange(1, count + 1) / count:
-            conditions.hold.set_targets(_targets(sheet, fraction))
+            shell.conditions.hold.set_targets(_targets(sheet, fraction))
             monitor.new_stage()
             stages += 1
             value, r = energy(x)
@@ -266,7 +298,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     strain = monitor.last
     if reason == CONVERGED:
         message = (f"converged: a sheet {thickness:g} thick, max strain {strain:.3g}, bending "
-                   f"{bending.energy(x):.4g}, stationarity {stationarity:.2g}, {stages} continuation steps, "
+                   f"{shell.bending.energy(x):.4g}, stationarity {stationarity:.2g}, {stages} continuation steps, "
                    f"{stats['iterations']} iterations, {time.perf_counter() - t0:.3g} s")
     elif reason in (MAX_SECONDS, MAX_ITERATIONS):
         message = (f"not converged: stopped on {reason} (stationarity {stationarity:.2g}, {rtol_gradient:g} to "

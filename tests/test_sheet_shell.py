@@ -1,0 +1,139 @@
+"""The sheet as a thin shell of finite thickness (curvedit_rhino.sheet.shell, --shell-thickness)."""
+import json
+
+import numpy as np
+import pytest
+import rhino3dm as r
+
+import sheet_drawings as sd
+from drawings import run_cli
+
+from curvedit_rhino.errors import InputError
+from curvedit_rhino.sheet import flat_sheet, fold_sheet
+from curvedit_rhino.sheet.shell import HARD, PLATE_RATIO, ShellEnergy, edge_areas, solve_thick_sheet
+
+
+def _fold(drawing, thickness, triangles=500, **options):
+    return fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing.get("holes", ()),
+                      triangles=triangles, thickness=thickness, rulings=False, **options)
+
+
+def _sheet(drawing, triangles=300):
+    return flat_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing.get("holes", ()),
+                      triangles=triangles)[0]
+
+
+def test_edge_areas_share_out_the_sheet():
+    sheet = _sheet(sd.annulus(1))
+    corners = sheet.vertices_xyz[sheet.faces_vertices][:, :, :2]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
+    assert edge_areas(sheet).sum() == pytest.approx(area, rel=1e-12)
+    assert np.all(edge_areas(sheet) > 0)
+
+
+def test_the_energy_is_the_plate_s_bending_plus_area_weighted_stretching():
+    sheet = _sheet(sd.strip())
+    shell = ShellEnergy(sheet, 0.01)
+    x = sheet.vertices_xyz * [1.001, 1.0, 1.0]  # flat, stretched 0.1% along x: no bending, no crease turned
+    r_all = shell.conditions.residual(x) / shell.conditions.scale
+    strain = r_all[shell.conditions.slices["lengths"]]
+    expected = PLATE_RATIO / 0.01**2 * np.sum(edge_areas(sheet) * strain**2)
+    held = shell.conditions.slices["holds"]
+    expected += HARD * np.sum((r_all[held]) ** 2) + HARD * np.sum(r_all[shell.conditions.slices["pins"]] ** 2)
+    assert shell.value(x)[0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_newtons_matrix_is_the_energy_s_hessian():
+    """Central differences of P / 2's gradient against Newton's matrix plus HARD Js^T Js, on a bent form."""
+    drawing = sd.annulus(1)
+    sheet = _sheet(drawing, 200)
+    shell = ShellEnergy(sheet, 0.05)
+    rng = np.random.default_rng(3)
+    flat = sheet.vertices_xyz
+    x = flat + 0.05 * rng.standard_normal(flat.shape) * [1, 1, 4]
+    r = shell.residual(x)
+    _, Js, _, gradient = shell.gradients(x, r)
+    H = shell.newton_matrix(x, r) + HARD * (Js.T @ Js)
+    direction = rng.standard_normal(x.size)
+    step = 1e-6
+    plus, minus = x + step * direction.reshape(-1, 3), x - step * direction.reshape(-1, 3)
+    differenced = (shell.gradients(plus, shell.residual(plus))[3] - shell.gradients(minus, shell.residual(minus))[3])
+    differenced /= 2 * step
+    assert np.linalg.norm(H @ direction - differenced) <= 1e-5 * np.linalg.norm(differenced)
+    # and the gradient is P's: a directional difference of P is twice it
+    value = (shell.value(plus)[0] - shell.value(minus)[0]) / (2 * step)
+    assert value == pytest.approx(2 * gradient @ direction, rel=1e-6)
+
+
+def test_a_shell_folds_the_annulus_and_reports_the_strain_it_took():
+    result = _fold(sd.annulus(1), 0.006)
+    assert result.converged, result.message
+    assert result.thickness == 0.006
+    assert result.angle_mean[0] == pytest.approx(40.0, abs=1e-3)
+    # A round crease on a full annulus cannot fold without bending much or stretching a little.
+    assert 1e-5 < result.max_strain < 2e-2
+    assert 0 < result.rms_strain < result.max_strain
+    assert result.stationarity <= 1e-4
+    assert "0.006 thick" in result.message and "thick" in repr(result)
+
+
+def test_a_thinner_shell_stretches_less_and_bends_more():
+    thick, thin = _fold(sd.annulus(1), 0.02), _fold(sd.annulus(1), 0.004)
+    assert thick.converged and thin.converged
+    assert thin.max_strain < thick.max_strain
+    assert thin.bending_energy > thick.bending_energy
+
+
+def test_an_open_crease_that_folds_isometrically_hardly_stretches_as_a_shell():
+    """The strip's sine crease folds without strain: as a shell it stays within 1e-3 of that."""
+    result = _fold(sd.strip(), 0.006)
+    iso = _fold(sd.strip(), None)
+    assert result.converged and iso.converged
+    assert result.max_strain < 1e-3
+    assert result.bending_energy <= iso.bending_energy * (1 + 1e-6)  # stretching may only lower it
+
+
+def test_the_three_crease_annulus_folds_as_a_shell():
+    result = _fold(sd.annulus(3), 0.006, triangles=600)
+    assert result.converged, result.message
+    assert np.allclose(result.angle_mean, [40.0, -40.0, 40.0], atol=1e-3)
+    assert result.max_strain < 2e-2
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "thin"])
+def test_a_bad_thickness_is_refused_in_one_line(bad):
+    sheet = _sheet(sd.strip(), 100)
+    with pytest.raises(InputError, match="thickness") as info:
+        solve_thick_sheet(sheet, bad)
+    assert "\n" not in str(info.value)
+
+
+def test_a_thickness_not_thin_against_the_sheet_is_refused():
+    with pytest.raises(InputError, match="not thin"):
+        solve_thick_sheet(_sheet(sd.strip(), 100), 5.0)
+
+
+def test_shell_thickness_from_the_command_line(tmp_path, samples):
+    out = tmp_path / "fan.3dm"
+    code, stdout, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", out, "--model", "sheet", "--outline",
+                                   "outline", "--crease", "crease.1", "--crease", "crease.2", "--triangles", "300",
+                                   "--shell-thickness", "0.01", "--defaults", "--json")
+    assert code == 0, stderr
+    info = json.loads(stdout)
+    assert info["converged"] and info["shell_thickness"] == 0.01
+    assert info["max_strain"] > 0 and info["rms_strain"] <= info["max_strain"]
+    model = r.File3dm.Read(str(out))
+    mesh = next(o for o in model.Objects if o.Attributes.GetUserString("curvedit.role") == "mesh")
+    assert mesh.Attributes.GetUserString("curvedit.shell_thickness") == "0.01"
+    assert float(mesh.Attributes.GetUserString("curvedit.rms_strain")) == pytest.approx(info["rms_strain"], rel=1e-5)
+
+
+def test_a_bad_shell_thickness_on_the_command_line_is_one_line_and_exit_2(tmp_path, samples):
+    out = tmp_path / "fan.3dm"
+    code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", out, "--model", "sheet", "--outline",
+                              "outline", "--crease", "crease.1", "--crease", "crease.2", "--shell-thickness", "-2",
+                              "--defaults")
+    assert code == 2
+    assert "--shell-thickness" in stderr and "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1
+    assert not out.exists()
