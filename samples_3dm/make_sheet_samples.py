@@ -68,6 +68,7 @@ def write(name, drawing):
 SAMPLES = {
     "sheet_annulus_1crease": lambda: sd.annulus(1),
     "sheet_annulus_2creases": lambda: sd.annulus(2),
+    "sheet_annulus_3creases": lambda: sd.annulus(3),
     "sheet_bean": sd.bean,
     "sheet_fan": sd.fan,
     "sheet_ellipse": sd.ellipse,

@@ -13,6 +13,9 @@ SAMPLES = HERE.parent / "samples_3dm"
 GOLDEN = HERE / "golden_sheet"
 TRIANGLES = "1000"  # small meshes keep the regression fast; the study refines them
 
+#: Samples folded as a shell of this thickness: no isometric form of their meshes is reached (docs/sheet_shell.md).
+SHELL_THICKNESS = {"sheet_annulus_3creases": "0.006"}
+
 
 def sheet_samples():
     return sorted(SAMPLES.glob("sheet_*.3dm"))
@@ -22,6 +25,8 @@ def args_for(path):
     """Every outline, hole and crease of a sheet sample, by its name."""
     names = sorted(o.Attributes.Name for o in r.File3dm.Read(str(path)).Objects if o.Attributes.Name)
     args = ["--model", "sheet", "--triangles", TRIANGLES, "--defaults", "--json"]
+    if path.stem in SHELL_THICKNESS:
+        args += ["--shell-thickness", SHELL_THICKNESS[path.stem]]
     for name in names:
         kind = name.split(".")[0]
         if kind in ("outline", "hole", "crease"):
@@ -46,4 +51,5 @@ def fold_sheet_sample(path):
         "angles": info["angles"],
         "crease_angles": [[c[k] for k in ("min", "mean", "max")] for c in info["crease_angles"]],
         "converged": info["converged"],
+        "shell_thickness": info["shell_thickness"],
     }
