@@ -137,3 +137,14 @@ def test_a_bad_shell_thickness_on_the_command_line_is_one_line_and_exit_2(tmp_pa
     assert code == 2
     assert "--shell-thickness" in stderr and "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_fold_crease_pattern_folds_as_a_shell(tmp_path, samples):
+    fold_file = tmp_path / "fan.fold"
+    assert run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "a.3dm", "--model", "sheet", "--outline",
+                   "outline", "--crease", "crease.1", "--crease", "crease.2", "--triangles", "300", "--defaults",
+                   "--export-fold", fold_file)[0] == 0
+    code, stdout, stderr = run_cli("fold", fold_file, "-o", tmp_path / "b.3dm", "--shell-thickness", "0.01", "--json")
+    assert code == 0, stderr
+    info = json.loads(stdout)
+    assert info["converged"] and info["shell_thickness"] == 0.01 and info["max_strain"] > 0
