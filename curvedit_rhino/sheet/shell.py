@@ -14,7 +14,7 @@ third of each triangle beside it), so the energy minimised is
 ``eps_e`` each edge's strain, with the creases' angles, the joins and the
 pins held by stiff penalty rows (``HARD``). Since ``a_e`` scales with the
 area, ``t`` means the same sheet on every mesh: its bending converges on
-refinement where the isometric sheet's does not (docs/sheet_thickness.md),
+refinement where the isometric sheet's does not (docs/sheet_shell.md),
 and it folds what no isometric form of the mesh reaches (the 3-crease
 pleated annulus). The strain it takes is reported, never hidden: the
 result's ``max_strain`` is the sheet's, not a tolerance's.
@@ -217,13 +217,13 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         stats["factor_seconds"] += time.perf_counter() - tic
         return kkt
 
-    def descend(x, value, r, newton):
-        """One step from x: (x, value, r, relative fall, stationarity at the start x, moved)."""
-        Jb, Js, g, gradient = gradients(x, r)
+    def descend(x, value, r, newton, at_x):
+        """One step from x, whose ``gradients`` are ``at_x``: (x, value, r, relative fall, moved)."""
+        Jb, Js, g, gradient = at_x
         stationarity = stationarity_of(g, gradient)
         kkt = step_factor(x, r, Jb, Js, newton)
         if kkt is None:
-            return x, value, r, 0.0, stationarity, False
+            return x, value, r, 0.0, False
         dx, _ = kkt.solve(g, r)
         if newton:
             # Near the minimum P's changes sink below its roundoff, and a line search on P alone would halve
@@ -233,7 +233,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
             v_trial, r_trial = energy(trial)
             if np.isfinite(v_trial) and abs(v_trial - value) <= ROUNDOFF * abs(value) \
                     and stationarity_of(*gradients(trial, r_trial)[2:]) < stationarity:
-                return trial, v_trial, r_trial, max((value - v_trial) / abs(value), 0.0), stationarity, True
+                return trial, v_trial, r_trial, max((value - v_trial) / abs(value), 0.0), True
         alpha = 1.0
         for _ in range(30):
             trial = x + alpha * dx.reshape(-1, 3)
@@ -243,9 +243,9 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
                 if trace is not None:
                     trace("shell", {"value": v_trial, "alpha": alpha, "newton": newton, "fall": fall, "shift": shift[0],
                                     "stationarity": stationarity, "strain": monitor.max_strain(trial)})
-                return trial, v_trial, r_trial, fall, stationarity, True
+                return trial, v_trial, r_trial, fall, True
             alpha *= 0.5
-        return x, value, r, 0.0, stationarity, False
+        return x, value, r, 0.0, False
 
     flat = sheet.vertices_xyz
     x = flat.copy()
@@ -266,12 +266,13 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
                 reason = monitor.check(x, final=False)
                 if reason is not None:
                     break
+                at_x = gradients(x, r)
                 if last:
-                    stationarity = stationarity_of(*gradients(x, r)[2:])
+                    stationarity = stationarity_of(*at_x[2:])
                     if stationarity <= rtol_gradient:
                         reason = CONVERGED
                         break
-                x, value, r, fall, _, moved = descend(x, value, r, newton)
+                x, value, r, fall, moved = descend(x, value, r, newton, at_x)
                 if not moved:
                     # Where a Gauss-Newton step finds no descent, Newton's may; where Newton's does not
                     # either, the form is as stationary as floating point lets P show.
