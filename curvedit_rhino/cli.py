@@ -256,10 +256,10 @@ def _prompt(args, document, stdin, stderr):
                           take_defaults=getattr(args, "defaults", False))
 
 
-def _document(path):
+def _document(path, guard=None):
     from .rhino_io import Document
 
-    document = Document(path)
+    document = Document(path, guard)
     if document.curve_count() < 3:
         raise InputError(f"{path}: has {document.curve_count()} curves; a fold needs three")
     return document
@@ -268,24 +268,29 @@ def _document(path):
 def cmd_fold(args, stdout, stderr, stdin=None):
     if args.model == "sheet" or args.input.lower().endswith(".fold"):
         return _fold_sheet(args, stdout, stderr, stdin)
-    from .commands import fold
+    # Options and output checked first, as plain values (numpy is not imported yet) ...
+    from .commands.fold_options import FoldOptions, parse_emit
     from .commands.output import plan_output
 
-    options = fold.FoldOptions(solver=args.solver, tol_strain=positive(args.tol, "--tol"),
-                               max_seconds=positive(args.max_seconds, "--max-seconds"),
-                               damping=positive(args.damping, "--damping"), hold_angle=not args.free,
-                               anchor=args.anchor, emit=fold.parse_emit(args.emit),
-                               keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
-                               export_pattern=args.export_pattern,
-                               thickness=positive(args.thickness, "--thickness"))
+    options = FoldOptions(solver=args.solver, tol_strain=positive(args.tol, "--tol"),
+                          max_seconds=positive(args.max_seconds, "--max-seconds"),
+                          damping=positive(args.damping, "--damping"), hold_angle=not args.free,
+                          anchor=args.anchor, emit=parse_emit(args.emit),
+                          keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
+                          export_pattern=args.export_pattern, thickness=positive(args.thickness, "--thickness"))
     if args.export_pattern:
         from .commands.pattern import check_pattern_path
 
         check_pattern_path(args.export_pattern)
     plan = plan_output(args.input, args.output, in_place=args.in_place, overwrite=args.overwrite,
                        append=args.append, export_fold=args.export_fold)
-    with plan:
-        document = _document(plan.read_from)
+    from .rhino_io import start_guarded_read
+
+    # ... then the input's guarded read starts, and its child reads while numpy and the core are imported.
+    with plan, start_guarded_read(plan.read_from) as guard:
+        from .commands import fold
+
+        document = _document(plan.read_from, guard)
         run, run_name, written = fold.fold_into_document(document, _prompt(args, document, stdin, stderr), options,
                                                          plan)
     for warning in run.warnings:
@@ -481,29 +486,70 @@ def main(argv=None, stdout=None, stderr=None, stdin=None):
     of objects that numpy, rhino3dm and the package import (none of them
     garbage) cost 10-15 ms of a small fold, and the interpreter's last full
     pass at exit 15-30 ms more. Garbage is still collected, only less often.
+    A fold (:data:`QUICK_EXIT_COMMANDS`) then ends the process here, without
+    the interpreter's teardown (:func:`_exit_now`).
     """
     if argv is not None:
-        return _main(argv, stdout, stderr, stdin)
+        return _main(argv, stdout, stderr, stdin)[0]
     import gc
 
     gc.set_threshold(max(gc.get_threshold()[0], PROGRAM_GC_THRESHOLD), *gc.get_threshold()[1:])
     try:
-        return _main(sys.argv[1:], stdout, stderr, stdin)
+        code, command = _main(sys.argv[1:], stdout, stderr, stdin)
     finally:
         gc.freeze()
+    if command in QUICK_EXIT_COMMANDS:
+        _exit_now(code)
+    return code
+
+
+#: Commands whose program ends through :func:`_exit_now`: those that start no pool, cluster client or server.
+QUICK_EXIT_COMMANDS = frozenset({"fold"})
+
+
+def _exit_now(code):
+    """End the program: streams flushed, the ``atexit`` handlers run, then ``os._exit(code)``.
+
+    What is skipped is the interpreter's teardown: every module's objects
+    freed one by one (numpy's, rhino3dm's, the document's), 10-20 ms of a
+    small fold's 0.2 s, with nothing left to do by then (the output is
+    written, renamed and closed). Returns, for the usual exit, where a
+    stream cannot be flushed (Python then reports it as always) or another
+    thread still runs (Python would wait for it).
+    """
+    import atexit
+
+    threading = sys.modules.get("threading")
+    if threading is not None and any(thread is not threading.main_thread() and not thread.daemon
+                                     and thread.is_alive() for thread in threading.enumerate()):
+        return
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):
+            return
+    atexit._run_exitfuncs()
+    os._exit(code if isinstance(code, int) else EXIT_FAILED)
 
 
 def _main(argv, stdout, stderr, stdin):
+    """(exit code, the name of the command run, or None where none ran)."""
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
     parser = build_parser()
     try:
         args = parser.parse_args(join_negative_values(list(argv)))
     except SystemExit as stop:  # --help, --version, usage errors
-        return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
+        return (stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT), None
     if args.command is None:
         parser.print_help(stderr)
-        return EXIT_BAD_INPUT
+        return EXIT_BAD_INPUT, None
+    return _run(args, stdout, stderr, stdin), args.command
+
+
+def _run(args, stdout, stderr, stdin):
+    """Run the parsed command; its exit code (errors written to ``stderr`` in one line)."""
     from .threads import blas_threads_for, start_blas_on_one_thread
 
     # The command runs BLAS on one thread (below): said before numpy is imported, OpenBLAS starts so.

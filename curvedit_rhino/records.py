@@ -4,12 +4,18 @@ A command (the fold, the sheet fold, the pattern) returns a list of
 :class:`Record`; each front end only loops over them and writes each its
 own way (the .3dm adapter, rhinoscriptsyntax in the Rhino button, Rhino
 geometry in Grasshopper). No front end computes geometry or user text.
+
+numpy is imported by the functions that use it, not with the module: the
+.3dm adapter imports the kinds before numpy is loaded (see
+:mod:`curvedit_rhino.rhino_io`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:  # for the annotations only
+    import numpy as np
 
 #: Kinds of geometry a record can carry.
 POLYLINE = "polyline"  #: ``points`` (k, 3): a polyline through them
@@ -78,6 +84,8 @@ def split_at_rows(vertices, quads, columns, seam_rows):
     quads : (c, 4) int
         Re-indexed.
     """
+    import numpy as np
+
     vertices = np.asarray(vertices, dtype=float)
     quads = np.array(quads, dtype=int)
     strip = np.arange(len(quads)) // (columns - 1)
@@ -102,6 +110,8 @@ def vertex_normals(vertices, faces):
     projected area); faces run counter-clockwise seen from their front. A
     vertex no face uses gets (0, 0, 0).
     """
+    import numpy as np
+
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces, dtype=int)
     p = vertices[faces]

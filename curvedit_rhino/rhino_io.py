@@ -4,18 +4,21 @@ Every rhino3dm call of the package is here (reading, user strings, layers,
 writing), and it imports nothing from the command layer. Its failures
 (``File3dm.Read`` returning None, a curve without a usable domain) become
 :class:`InputError` at this boundary, with the object named.
+
+Importing it imports rhino3dm but not numpy (each function that needs numpy
+imports it): the command line starts the guarded read of its input
+(:class:`GuardedRead`) as soon as rhino3dm is loaded, and the child reads
+the file while this process imports numpy and the core.
 """
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from . import sampling
 from .conventions import LAYER_COLOR, LAYER_NAME, USER_TEXT_PREFIX, role_color, role_layer, run_group
 from .errors import CurveditError, InputError
 from .files import atomic_path
@@ -61,9 +64,12 @@ class Document:
     Parameters
     ----------
     path : str or Path
+    guard : GuardedRead, optional
+        The guarded read of ``path``, already started (:func:`start_guarded_read`);
+        its verdict is taken instead of reading the file in a child again.
     """
 
-    def __init__(self, path):
+    def __init__(self, path, guard=None):
         self.path = Path(path)
         if not self.path.exists():
             raise InputError(f"{self.path}: no such file")
@@ -77,7 +83,10 @@ class Document:
             raise InputError(f"{self.path}: cannot be read ({exc.strerror})") from None
         if not self.source_bytes.startswith(b"3D Geometry File Format"):
             raise InputError(f"{self.path}: not a Rhino .3dm file")
-        probe_read(self.path)
+        if guard is None:
+            probe_read(self.path)
+        else:
+            guard.result()
         model = rhino3dm.File3dm.Read(str(self.path))
         if model is None:
             raise InputError(f"{self.path}: the .3dm file is damaged or truncated and cannot be read")
@@ -104,7 +113,7 @@ class Document:
     @property
     def absolute_tolerance(self):
         value = float(self.model.Settings.ModelAbsoluteTolerance)
-        return value if np.isfinite(value) and value > 0 else None
+        return value if math.isfinite(value) and value > 0 else None
 
     @property
     def unit_system(self) -> str:
@@ -203,6 +212,10 @@ class Document:
 
     def run_rows(self):
         """Rows written by curvedit, per run: {run name: {row index: (columns, 3) float}}."""
+        import numpy as np
+
+        from . import sampling
+
         runs = {}
         for obj in self.model.Objects:
             text = obj.Attributes
@@ -216,6 +229,8 @@ class Document:
 
     def folded_runs(self):
         """The runs with a whole grid of rows: {run name: (rows, columns, 3) float}."""
+        import numpy as np
+
         grids = {}
         for name, rows in self.run_rows().items():
             lengths = {len(p) for p in rows.values()}
@@ -347,6 +362,8 @@ def _nurbs_surface(control_points, degrees, knots, name):
         first and the last knot of each are dropped. Vectors already of
         openNURBS' length (n + d - 1) are taken as they are.
     """
+    import numpy as np
+
     control_points = np.asarray(control_points, dtype=float)
     count_u, count_v = control_points.shape[:2]
     degree_u, degree_v = int(degrees[0]), int(degrees[1])
@@ -400,22 +417,149 @@ def probe_read(path, *, seconds=None, memory=None):
     it grow without bound. A forked child reads the file while the parent
     watches its time and resident memory and kills it past the bounds; only
     a file the child read cleanly is then read here. Where ``fork`` is not
-    available (Windows), the file is read directly.
+    available (Windows), the file is read directly. This waits for the
+    verdict; :func:`start_guarded_read` starts the same read and returns at once.
 
     Raises
     ------
     InputError
         The reader crashed, ran past its time, or grew past its memory bound.
     """
-    import signal
-    import sys
-    import time
+    GuardedRead(path, seconds=seconds, memory=memory, background=False).result()
 
-    if not hasattr(os, "fork") or not sys.platform.startswith("linux"):
-        return
-    size = os.path.getsize(path)
-    seconds = READ_SECONDS if seconds is None else seconds
-    memory = max(READ_MEMORY_FLOOR, READ_MEMORY_FACTOR * size) if memory is None else memory
+
+def start_guarded_read(path):
+    """Start the guarded read of a .3dm (:func:`probe_read`) and return at once; a :class:`GuardedRead`.
+
+    The child reads while this process goes on (the command line imports
+    numpy and the core meanwhile: 10-15 ms of a small fold's wall time
+    otherwise spent waiting for the child), and a thread watches it
+    meanwhile with the same bounds. A path that is not a file starting as
+    a .3dm does is not read in a child (:class:`Document` then says what is
+    wrong with it). Use it as a context manager, so that a command that
+    stops before it asks for the verdict ends the child.
+    """
+    try:
+        with open(path, "rb") as handle:
+            looks_like_3dm = handle.read(len(_MAGIC)) == _MAGIC
+    except OSError:
+        looks_like_3dm = False
+    return GuardedRead(path, background=True, fork=looks_like_3dm)
+
+
+#: How a .3dm file starts.
+_MAGIC = b"3D Geometry File Format"
+
+
+class GuardedRead:
+    """A .3dm read once in a forked child, watched against its bounds, then judged.
+
+    Parameters
+    ----------
+    path : str or Path
+    seconds, memory : float, optional
+        The bounds: :data:`READ_SECONDS`, and :data:`READ_MEMORY_FACTOR` times
+        the file's size in bytes (at least :data:`READ_MEMORY_FLOOR`), where None.
+    background : bool
+        Watch the child from a thread (the caller goes on; :meth:`result`
+        waits), or here, before the constructor returns.
+    fork : bool
+        False reads nothing (the verdict is then always clean), as where the
+        platform has no ``fork`` (only Linux is watched).
+    """
+
+    def __init__(self, path, *, seconds=None, memory=None, background=True, fork=True):
+        import sys
+        import threading
+        import time
+
+        self.path = path
+        self._message = None  # why the read failed; None: it did not
+        self._thread = None
+        self._lock = threading.Lock()  # the child is reaped, or signalled, by one thread at a time
+        self._pid = None  # the child's, until it is reaped
+        self._cancelled = False
+        if not fork or not hasattr(os, "fork") or not sys.platform.startswith("linux"):
+            return
+        size = os.path.getsize(path)
+        self._seconds = READ_SECONDS if seconds is None else seconds
+        self._memory = max(READ_MEMORY_FLOOR, READ_MEMORY_FACTOR * size) if memory is None else memory
+        self._pid = _fork_reader(path)
+        self._start = time.monotonic()
+        if background:
+            self._thread = threading.Thread(target=self._watch, name="curvedit guarded read", daemon=True)
+            self._thread.start()
+        else:
+            self._watch()
+
+    def _watch(self):
+        """Wait for the child; kill it past its bounds; keep the reason, or the signal that ended it."""
+        import signal
+        import time
+
+        pid, pause = self._pid, 0.0005
+        with _exit_waiter(pid) as wait:
+            while True:
+                with self._lock:
+                    done, status = os.waitpid(pid, os.WNOHANG)
+                    if done:
+                        self._pid = None
+                        break
+                    reason = None
+                    if time.monotonic() - self._start > self._seconds:
+                        reason = f"takes more than {self._seconds:g} s to read (damaged?)"
+                    elif _resident_bytes(pid) > self._memory:
+                        reason = f"grows past {self._memory / 2**20:.0f} MB while being read (damaged?)"
+                    if reason:
+                        os.kill(pid, signal.SIGKILL)
+                        os.waitpid(pid, 0)
+                        self._pid = None
+                        self._message = f"{self.path}: {reason}; nothing read"
+                        return
+                wait(pause)
+                pause = min(2.0 * pause, 0.02)  # a small file is read in a millisecond or two: look soon, then less
+        if os.WIFSIGNALED(status) and not self._cancelled:
+            number = os.WTERMSIG(status)
+            name = signal.Signals(number).name if number in signal.Signals._value2member_map_ else str(number)
+            self._message = f"{self.path}: the .3dm file is damaged: it crashes the reader (signal {number}, {name})"
+
+    def result(self):
+        """Wait for the verdict.
+
+        Raises
+        ------
+        InputError
+            The reader crashed, ran past its time, or grew past its memory bound.
+        """
+        if self._thread is not None:
+            self._thread.join()
+        if self._message is not None:
+            raise InputError(self._message)
+
+    def close(self):
+        """End the child if it still runs (the verdict is no longer wanted), and the watch with it."""
+        import signal
+
+        with self._lock:
+            self._cancelled = True
+            if self._pid is not None:
+                os.kill(self._pid, signal.SIGKILL)  # the watch reaps it
+        if self._thread is not None:
+            self._thread.join()
+        elif self._pid is not None:  # never watched: reap it here
+            os.waitpid(self._pid, 0)
+            self._pid = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def _fork_reader(path):
+    """Fork a child that reads ``path`` with rhino3dm and says only whether it worked; its pid."""
     pid = os.fork()
     if pid == 0:  # the child: read, and say only whether it worked (nothing on the terminal)
         try:
@@ -426,26 +570,7 @@ def probe_read(path, *, seconds=None, memory=None):
             os._exit(0 if rhino3dm.File3dm.Read(str(path)) is not None else 3)
         except BaseException:
             os._exit(4)
-    start, reason, pause = time.monotonic(), None, 0.0005
-    with _exit_waiter(pid) as wait:
-        while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            if time.monotonic() - start > seconds:
-                reason = f"takes more than {seconds:g} s to read (damaged?)"
-            elif _resident_bytes(pid) > memory:
-                reason = f"grows past {memory / 2**20:.0f} MB while being read (damaged?)"
-            if reason:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-                raise InputError(f"{path}: {reason}; nothing read")
-            wait(pause)
-            pause = min(2.0 * pause, 0.02)  # a small file is read in a millisecond or two: look soon, then less often
-    if os.WIFSIGNALED(status):
-        number = os.WTERMSIG(status)
-        name = signal.Signals(number).name if number in signal.Signals._value2member_map_ else str(number)
-        raise InputError(f"{path}: the .3dm file is damaged: it crashes the reader (signal {number}, {name})")
+    return pid
 
 
 @contextlib.contextmanager
@@ -501,6 +626,7 @@ def _interpolating_curve(points, degree, name):
     end conditions differ, so the two agree at the points, not between them.
     Fewer points than ``degree + 1`` lower the degree.
     """
+    import numpy as np
     from scipy.interpolate import make_interp_spline
 
     points = np.asarray(points, dtype=float)
@@ -547,6 +673,8 @@ def sample_curve(curve, absolute_tolerance=None, label="curve"):
             raise InputError(f"{label}: is a PolyCurve with gaps between its segments")
     # No IsValid test: openNURBS calls a polyline with a repeated point invalid,
     # yet it samples fine; zero length and non-finite points are caught later.
+    from . import sampling
+
     # Where the curve's NURBS form runs at its own parameter, numpy evaluates it in bulk: the same points.
     return sampling.sample_curve(curve, absolute_tolerance, label, nurbs=nurbs_data(curve))
 
@@ -585,7 +713,9 @@ def nurbs_data(curve, check=9):
     -------
     NurbsData or None
     """
-    from . import nurbs
+    import numpy as np
+
+    from . import nurbs, sampling
 
     try:
         form = curve.ToNurbsCurve()
