@@ -28,6 +28,31 @@ class _Parser(argparse.ArgumentParser):
         self.print_usage(sys.stderr)
         self.exit(EXIT_BAD_INPUT, f"curvedit: error: {message}\n")
 
+    def add_argument(self, *args, **kwargs):
+        # argparse makes a help formatter for every argument added, only to check its metavar against its nargs;
+        # each would ask the terminal for its width (and the first imports shutil, bz2 and lzma for it).
+        return self._checked(super().add_argument, *args, **kwargs)
+
+    def add_subparsers(self, **kwargs):
+        # Its formatter only spells the subcommands' prog ("curvedit"), too short to wrap.
+        return self._checked(super().add_subparsers, **kwargs)
+
+    def _checked(self, method, *args, **kwargs):
+        self._checking = True
+        try:
+            return method(*args, **kwargs)
+        finally:
+            self._checking = False
+
+    def _get_formatter(self):
+        if getattr(self, "_checking", False):
+            return self.formatter_class(prog=self.prog, width=CHECKING_WIDTH)
+        return super()._get_formatter()
+
+
+#: The width of the help formatter that only checks an argument as it is added (nothing is printed with it).
+CHECKING_WIDTH = 100
+
 
 def positive(text, what):
     """A positive finite number from a flag, or None; InputError names the flag."""

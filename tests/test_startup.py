@@ -149,7 +149,10 @@ sys.exit(main())
     done = run_python(code, *fold_argv(samples, program_output))
     assert done.returncode == 0, done.stderr
     assert "wrote 24 curves" in done.stderr and marker.read_text() == "ran"
-    assert run_cli(*fold_argv(samples, library_output))[0] == 0
+    # The library call in a fresh process too: this one's BLAS may have been left threaded by other tests, which
+    # changes the last bits of the strains' sums.
+    library_call = "import sys; from curvedit_rhino.cli import main; sys.exit(main(sys.argv[1:]))"
+    assert run_python(library_call, *fold_argv(samples, library_output)).returncode == 0
     program, library = objects(program_output), objects(library_output)
     assert len(program) == len(library) == 24 + 3
     for (name_a, text_a, points_a), (name_b, text_b, points_b) in zip(program, library):
