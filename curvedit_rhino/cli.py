@@ -84,7 +84,13 @@ def join_negative_values(argv):
     return out
 
 
-def build_parser():
+def build_parser(command=None):
+    """The ``curvedit`` parser; given the ``command`` to run, built only up to that command's subparser.
+
+    argparse builds every argument of every subcommand up front, a few ms
+    of a small fold's start (fold's subparser comes first); a run of one
+    command needs only its own. Its help, errors and values are the same.
+    """
     parser = _Parser(prog="curvedit", description="CURVED.IT curved folding for Rhino .3dm files, headless.")
     parser.add_argument("--version", action="version", version=f"curvedit {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -161,6 +167,8 @@ def build_parser():
     sheet.add_argument("--per-segment", action="store_true", help="hold every crease edge at its angle, not the "
                                                                   "crease's mean")
     sheet.add_argument("--no-rulings", action="store_true", help="do not trace and write the rulings")
+    if command == "fold":  # the subcommands after it are not needed
+        return parser
 
     report = sub.add_parser("report", help="run several solvers on one drawing and write error against run time",
                             description="Writes error_vs_time.csv, error_vs_time.png (needs matplotlib) and "
@@ -170,6 +178,8 @@ def build_parser():
     report.add_argument("--solvers", default="paper,dr,newton", help="comma-separated (default paper,dr,newton)")
     report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
     report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
+    if command == "report":  # the subcommands after it are not needed
+        return parser
 
     batch = sub.add_parser("batch", help="fold every setup of many .3dm files, in parallel", description=(
         "PATH is a file, a folder (searched recursively) or a glob. A drawing names its curves edge1, fold, "
@@ -196,6 +206,8 @@ def build_parser():
                             "processes, one task per file; the inputs and OUTDIR must be on a filesystem every "
                             "worker sees; the workers' threads set the parallelism (not --jobs); needs the cluster "
                             "extra")
+    if command == "batch":  # the subcommands after it are not needed
+        return parser
 
     pattern = sub.add_parser("pattern", help="write the cutting pattern of a folded run (SVG, DXF or PDF)",
                              description="The flat sheet at 1:1 in the drawing's units: the outline to cut, "
@@ -205,6 +217,8 @@ def build_parser():
     pattern.add_argument("-o", "--output", metavar="FILE", required=True, help="FILE.svg, FILE.dxf or FILE.pdf")
     pattern.add_argument("--run", metavar="NAME", help="the run (e.g. 'run 2'); default the last")
     pattern.add_argument("--rulings", action="store_true", help="draw the rulings for reference")
+    if command == "pattern":  # the subcommands after it are not needed
+        return parser
 
     sweep = sub.add_parser("sweep", help="fold one drawing at a series of angles (or division counts)", description=(
         "Each variant goes on its own sublayer (CURVED.IT::sweep N::angle A), all anchored the same way. An angle "
@@ -238,6 +252,8 @@ def build_parser():
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="fold a division sweep's variants on the Dask cluster at ADDRESS (tcp://HOST:8786; the "
                             "cluster extra); an angle sweep follows one branch of the fold and runs here")
+    if command == "sweep":  # the subcommands after it are not needed
+        return parser
 
     view = sub.add_parser("view", help="write a self-contained 3-D page of a result's run or sweep (view extra)",
                           description="One HTML file with plotly inside (nothing is fetched when it is opened): the "
@@ -248,6 +264,8 @@ def build_parser():
     view.add_argument("--run", metavar="NAME", help="a run or a sweep ('run 1', 'sweep 1'); default the last")
     view.add_argument("--colour-by", choices=("strain", "bending"), help="colour the sheet by strain or bending")
     view.add_argument("--no-rulings", action="store_true", help="leave the rulings out")
+    if command == "view":  # the subcommands after it are not needed
+        return parser
 
     preview = sub.add_parser("preview", help="render the folded networks of a .3dm to a PNG (needs matplotlib)",
                              description="Draws every run curvedit wrote into the file, panels shaded. "
@@ -256,6 +274,8 @@ def build_parser():
     preview.add_argument("--png", metavar="FILE", required=True, help="the picture to write")
     preview.add_argument("--run", metavar="NAME", help="only this run (e.g. 'run 1'); default all")
     preview.add_argument("--title", help="a title over the picture")
+    if command == "preview":  # the subcommands after it are not needed
+        return parser
 
     setup = sub.add_parser("rhino-setup", help="write the Rhino button and Grasshopper component scripts to a folder",
                            description="Copies the toolbar button script and the Grasshopper component's code, which "
@@ -266,6 +286,7 @@ def build_parser():
     setup.add_argument("--overwrite", action="store_true", help="replace scripts of another version there")
     setup.add_argument("--keep-requirement", action="store_true",
                        help="keep the scripts' '# r: curvedit-rhino' line (once the package is on an index)")
+
     return parser
 
 
@@ -562,9 +583,11 @@ def _main(argv, stdout, stderr, stdin):
     """(exit code, the name of the command run, or None where none ran)."""
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
-    parser = build_parser()
+    argv = join_negative_values(list(argv))
+    # The command named first is the one to run (else the whole parser: help, --version, a usage error).
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     try:
-        args = parser.parse_args(join_negative_values(list(argv)))
+        args = parser.parse_args(argv)
     except SystemExit as stop:  # --help, --version, usage errors
         return (stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT), None
     if args.command is None:

@@ -307,7 +307,10 @@ class Document:
         for key, value in record.user_text.items():
             attributes.SetUserString(key, str(value))
         if record.kind == POLYLINE:
-            points = [rhino3dm.Point3d(float(x), float(y), float(z)) for x, y, z in record.points]
+            import numpy as np
+
+            # Python floats in one call (the same values as float() of each), not one numpy scalar at a time.
+            points = [rhino3dm.Point3d(x, y, z) for x, y, z in np.asarray(record.points, dtype=float).tolist()]
             return str(self.model.Objects.AddPolyline(points, attributes))
         if record.kind == MESH:
             mesh = _mesh(record.points, record.faces, record.extra.get("vertex_normals"))

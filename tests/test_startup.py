@@ -5,6 +5,7 @@ check that the guarded read still guards (from the program, with its quick
 exit), that it starts before numpy is imported, that a child no longer wanted
 is ended, and that the program's output is the library call's.
 """
+import argparse
 import os
 import subprocess
 import sys
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 import rhino3dm as r
 
-from curvedit_rhino import rhino_io
+from curvedit_rhino import cli, rhino_io
 from curvedit_rhino.errors import InputError
 from drawings import FLAGS, run_cli
 
@@ -41,7 +42,7 @@ def test_the_adapter_imports_rhino3dm_but_not_numpy():
 def test_the_fold_forks_its_reader_before_numpy_is_imported(tmp_path, samples):
     code = """
 import sys
-from curvedit_rhino import rhino_io
+from curvedit_rhino import cli, rhino_io
 from curvedit_rhino.cli import main
 
 forked = []
@@ -64,7 +65,7 @@ def test_the_program_turns_a_reader_crash_into_one_line_and_exit_2(tmp_path, sam
     """Through ``main()`` as the program runs it (its quick exit included), not only through ``main(argv)``."""
     code = f"""
 import os, signal, sys, time
-from curvedit_rhino import rhino_io
+from curvedit_rhino import cli, rhino_io
 from curvedit_rhino.cli import main
 
 class Reader:
@@ -187,3 +188,21 @@ def test_the_quick_exit_keeps_the_exit_code(tmp_path, samples):
                       "fold", samples / "fig10_b.3dm", "-o", tmp_path / "o.3dm", *FLAGS[:-1], "nothing", "--defaults")
     assert done.returncode == 2 and done.stderr.count("curvedit:") == 1, done.stderr
 
+
+
+def subparser(parser, name):
+    return next(action for action in parser._actions if isinstance(action, argparse._SubParsersAction)).choices[name]
+
+
+@pytest.mark.parametrize("command", sorted(cli.COMMANDS))
+def test_a_parser_built_for_one_command_helps_and_parses_as_the_whole_one(command, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "100")
+    whole, one = cli.build_parser(), cli.build_parser(command)
+    assert subparser(one, command).format_help() == subparser(whole, command).format_help()
+    argv = [command, *ARGUMENTS.get(command, ["IN.3dm", "-o", "out"])]
+    assert vars(one.parse_args(argv)) == vars(whole.parse_args(argv))
+
+
+#: Each command's required arguments, where they are not an input and -o.
+ARGUMENTS = {"report": ["IN.3dm", "--out", "DIR"], "preview": ["IN.3dm", "--png", "p.png"],
+             "sweep": ["IN.3dm", "--angle", "0:30:15"], "rhino-setup": []}
