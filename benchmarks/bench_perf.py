@@ -245,15 +245,28 @@ def run_seconds(args, repeats, env=None):
     return min(times)
 
 
-#: The fold through ``main(argv)``: the command as a library call, the collector at Python's defaults
-#: (as the program ran before it set them, see curvedit_rhino.cli.main).
+#: The fold through ``main(argv)``: the command as a library call, the collector at Python's defaults and
+#: the interpreter's own exit (as the program ran before it set them, see curvedit_rhino.cli.main). The
+#: adapter imports rhino3dm, not numpy, so the guarded read still starts before numpy is imported: how
+#: long the command then waits for its verdict is timed.
 MAIN_ARGV = """
-import sys
+import sys, time
+from curvedit_rhino import rhino_io
 from curvedit_rhino.cli import main
 
+waited = []
+verdict = rhino_io.GuardedRead.result
+def result(self):
+    t0 = time.perf_counter()
+    try:
+        return verdict(self)
+    finally:
+        waited.append(time.perf_counter() - t0)
+rhino_io.GuardedRead.result = result
 code = main(sys.argv[1:])
 print('scipy imported:', any(m == 'scipy' or m.startswith('scipy.') for m in sys.modules), file=sys.stderr)
 print('threadpoolctl imported:', 'threadpoolctl' in sys.modules, file=sys.stderr)
+print(f'the guarded read: the command waited {sum(waited) * 1e3:.2f} ms for its verdict', file=sys.stderr)
 sys.exit(code)
 """
 
@@ -270,8 +283,11 @@ for name in ("numpy", "rhino3dm", "curvedit_rhino.cli", "curvedit_rhino.commands
     marks.append(("import " + name, time.perf_counter()))
 spent = []
 def timed(module, attr, label):
-    module = importlib.import_module(module)
-    inner = getattr(module, attr)
+    holder = importlib.import_module(module)
+    *owners, attr = attr.split(".")
+    for owner in owners:
+        holder = getattr(holder, owner)
+    inner = getattr(holder, attr)
     @functools.wraps(inner)
     def outer(*args, **kwargs):
         t0 = time.perf_counter()
@@ -279,8 +295,9 @@ def timed(module, attr, label):
             return inner(*args, **kwargs)
         finally:
             spent.append((label, time.perf_counter() - t0))
-    setattr(module, attr, outer)
-timed("curvedit_rhino.rhino_io", "probe_read", "guarded read (fork, the child reads)")
+    setattr(holder, attr, outer)
+timed("curvedit_rhino.rhino_io", "GuardedRead.result",
+      "guarded read: the verdict waited for (here after the imports; the program's child reads during them)")
 timed("curvedit_rhino.cli", "_document", "document opened (guarded read, then read here)")
 timed("curvedit_rhino.rhino_io", "sample_curve", "sampling the three curves")
 timed("curvedit_rhino.api", "grid_network", "drawing checks and the grid")
@@ -336,14 +353,16 @@ def point_startup(repeats, tmp, installed=None):
     pooled = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats,
                          dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())))
     rows.append(["curvedit fold (the program: python -m curvedit_rhino.cli)", f"{program:.3f}"])
-    rows.append(["the same fold through main(argv) (collector at Python's defaults)", f"{library:.3f}"])
+    rows.append(["the same fold through main(argv) (collector at Python's defaults, the interpreter's own exit)",
+                 f"{library:.3f}"])
     rows.append([f"the program, OpenBLAS pool of {os.cpu_count()} asked (threadpoolctl limits it)", f"{pooled:.3f}"])
     done = subprocess.run([py, "-c", MAIN_ARGV, *fold_args], check=True, capture_output=True, text=True, env=env)
     say(f"{where}: {py} ({load()}; one process per row, min of {repeats}; byte code written by a first run)")
     say()
     table(["what", "wall s"], rows)
-    say("; ".join(done.stderr.strip().splitlines()[-2:]) + " (a small fold factors J J^T with numpy and finds "
-        "closest points by brute force; OpenBLAS started on one thread needs no limit)")
+    say("; ".join(done.stderr.strip().splitlines()[-3:-1]) + " (a small fold factors J J^T with numpy and finds "
+        "closest points by brute force; OpenBLAS started on one thread needs no limit); "
+        + done.stderr.strip().splitlines()[-1] + " (its child reads while numpy and the core are imported)")
     say()
     say(f"Where the time of one fold goes, inside its process (ms, least of {repeats} processes; the "
         "interpreter's start before and its exit after are not in it):")

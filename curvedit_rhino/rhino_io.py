@@ -428,7 +428,8 @@ def probe_read(path, *, seconds=None, memory=None):
     InputError
         The reader crashed, ran past its time, or grew past its memory bound.
     """
-    GuardedRead(path, seconds=seconds, memory=memory, background=False).result()
+    with GuardedRead(path, seconds=seconds, memory=memory, background=False) as guard:
+        guard.result()
 
 
 def start_guarded_read(path):
@@ -464,8 +465,8 @@ class GuardedRead:
         The bounds: :data:`READ_SECONDS`, and :data:`READ_MEMORY_FACTOR` times
         the file's size in bytes (at least :data:`READ_MEMORY_FLOOR`), where None.
     background : bool
-        Watch the child from a thread (the caller goes on; :meth:`result`
-        waits), or here, before the constructor returns.
+        Watch the child from a thread from the start (the caller goes on;
+        :meth:`result` waits for the thread), or only in :meth:`result`.
     fork : bool
         False reads nothing (the verdict is then always clean), as where the
         platform has no ``fork`` (only Linux is watched).
@@ -492,8 +493,6 @@ class GuardedRead:
         if background:
             self._thread = threading.Thread(target=self._watch, name="curvedit guarded read", daemon=True)
             self._thread.start()
-        else:
-            self._watch()
 
     def _watch(self):
         """Wait for the child; kill it past its bounds; keep the reason, or the signal that ended it."""
@@ -536,6 +535,8 @@ class GuardedRead:
         """
         if self._thread is not None:
             self._thread.join()
+        elif self._pid is not None:
+            self._watch()
         if self._message is not None:
             raise InputError(self._message)
 
@@ -549,7 +550,7 @@ class GuardedRead:
                 os.kill(self._pid, signal.SIGKILL)  # the watch reaps it
         if self._thread is not None:
             self._thread.join()
-        elif self._pid is not None:  # never watched: reap it here
+        elif self._pid is not None:  # not watched (or the watch was interrupted): reap it here
             os.waitpid(self._pid, 0)
             self._pid = None
 
