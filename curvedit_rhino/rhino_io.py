@@ -477,6 +477,9 @@ class GuardedRead:
         import threading
         import time
 
+        import select  # noqa: F401 - for the watch, imported here: never by its thread while numpy is imported here
+        import signal  # noqa: F401
+
         self.path = path
         self._message = None  # why the read failed; None: it did not
         self._thread = None
