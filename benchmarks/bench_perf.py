@@ -236,11 +236,11 @@ def point_threads(repeats):
 
 # -- 4: start-up ------------------------------------------------------------------------------------
 
-def run_seconds(args, repeats, env=None):
+def run_seconds(args, repeats, env=None, cwd=None):
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run(args, check=True, capture_output=True, env=env)
+        subprocess.run(args, check=True, capture_output=True, env=env, cwd=cwd)
         times.append(time.perf_counter() - t0)
     return min(times)
 
@@ -318,11 +318,12 @@ for label, seconds in totals.items():
 """
 
 
-def stage_table(py, fold_args, env, repeats):
+def stage_table(py, fold_args, env, repeats, cwd=None):
     """Per stage, the least of ``repeats`` processes' ms."""
     best = {}
     for _ in range(repeats):
-        out = subprocess.run([py, "-c", STAGES, *fold_args], check=True, capture_output=True, text=True, env=env)
+        out = subprocess.run([py, "-c", STAGES, *fold_args], check=True, capture_output=True, text=True, env=env,
+                             cwd=cwd)
         for line in out.stdout.splitlines():
             label, ms = line.split("\t")
             best[label] = min(best.get(label, math.inf), float(ms))
@@ -344,19 +345,23 @@ def point_startup(repeats, tmp, installed=None):
         py, env, where = sys.executable, dict(os.environ, PYTHONPATH=str(ROOT)), "this checkout (PYTHONPATH)"
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # byte code written once, then read, as an installed package is
     env.pop("OPENBLAS_NUM_THREADS", None)
-    subprocess.run([py, "-m", "curvedit_rhino.cli", *fold_args], check=True, capture_output=True, env=env)
+    # Run from the temporary folder: ``-m`` and ``-c`` put the working folder first on sys.path, so from the
+    # repository's root they would import its curvedit_rhino, not the install's.
+    cwd = str(tmp)
+    subprocess.run([py, "-m", "curvedit_rhino.cli", *fold_args], check=True, capture_output=True, env=env, cwd=cwd)
     rows = []
     for code in ("pass", "import numpy", "import rhino3dm", "import numpy, rhino3dm", "import curvedit_rhino.api"):
-        rows.append([f"python -c '{code}'", f"{run_seconds([py, '-c', code], repeats, env):.3f}"])
-    program = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env)
-    library = run_seconds([py, "-c", MAIN_ARGV, *fold_args], repeats, env)
+        rows.append([f"python -c '{code}'", f"{run_seconds([py, '-c', code], repeats, env, cwd):.3f}"])
+    program = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats, env, cwd)
+    library = run_seconds([py, "-c", MAIN_ARGV, *fold_args], repeats, env, cwd)
     pooled = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats,
-                         dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())))
+                         dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())), cwd)
     rows.append(["curvedit fold (the program: python -m curvedit_rhino.cli)", f"{program:.3f}"])
     rows.append(["the same fold through main(argv) (collector at Python's defaults, the interpreter's own exit)",
                  f"{library:.3f}"])
     rows.append([f"the program, OpenBLAS pool of {os.cpu_count()} asked (threadpoolctl limits it)", f"{pooled:.3f}"])
-    done = subprocess.run([py, "-c", MAIN_ARGV, *fold_args], check=True, capture_output=True, text=True, env=env)
+    done = subprocess.run([py, "-c", MAIN_ARGV, *fold_args], check=True, capture_output=True, text=True, env=env,
+                          cwd=cwd)
     say(f"{where}: {py} ({load()}; one process per row, min of {repeats}; byte code written by a first run)")
     say()
     table(["what", "wall s"], rows)
@@ -367,7 +372,7 @@ def point_startup(repeats, tmp, installed=None):
     say(f"Where the time of one fold goes, inside its process (ms, least of {repeats} processes; the "
         "interpreter's start before and its exit after are not in it):")
     say()
-    table(["stage", "ms"], stage_table(py, fold_args, env, repeats))
+    table(["stage", "ms"], stage_table(py, fold_args, env, repeats, cwd))
     doc = Document(ROOT / "samples_3dm" / "fig10_b.3dm")
     import rhino3dm
 
