@@ -286,7 +286,6 @@ def build_parser(command=None):
     setup.add_argument("--overwrite", action="store_true", help="replace scripts of another version there")
     setup.add_argument("--keep-requirement", action="store_true",
                        help="keep the scripts' '# r: curvedit-rhino' line (once the package is on an index)")
-
     return parser
 
 
