@@ -28,6 +28,31 @@ class _Parser(argparse.ArgumentParser):
         self.print_usage(sys.stderr)
         self.exit(EXIT_BAD_INPUT, f"curvedit: error: {message}\n")
 
+    def add_argument(self, *args, **kwargs):
+        # argparse makes a help formatter for every argument added, only to check its metavar against its nargs;
+        # each would ask the terminal for its width (and the first imports shutil, bz2 and lzma for it).
+        return self._checked(super().add_argument, *args, **kwargs)
+
+    def add_subparsers(self, **kwargs):
+        # Its formatter only spells the subcommands' prog ("curvedit"), too short to wrap.
+        return self._checked(super().add_subparsers, **kwargs)
+
+    def _checked(self, method, *args, **kwargs):
+        self._checking = True
+        try:
+            return method(*args, **kwargs)
+        finally:
+            self._checking = False
+
+    def _get_formatter(self):
+        if getattr(self, "_checking", False):
+            return self.formatter_class(prog=self.prog, width=CHECKING_WIDTH)
+        return super()._get_formatter()
+
+
+#: The width of the help formatter that only checks an argument as it is added (nothing is printed with it).
+CHECKING_WIDTH = 100
+
 
 def positive(text, what):
     """A positive finite number from a flag, or None; InputError names the flag."""
@@ -59,7 +84,13 @@ def join_negative_values(argv):
     return out
 
 
-def build_parser():
+def build_parser(command=None):
+    """The ``curvedit`` parser; given the ``command`` to run, built only up to that command's subparser.
+
+    argparse builds every argument of every subcommand up front, a few ms
+    of a small fold's start (fold's subparser comes first); a run of one
+    command needs only its own. Its help, errors and values are the same.
+    """
     parser = _Parser(prog="curvedit", description="CURVED.IT curved folding for Rhino .3dm files, headless.")
     parser.add_argument("--version", action="version", version=f"curvedit {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -139,6 +170,8 @@ def build_parser():
     sheet.add_argument("--shell-thickness", metavar="T", help="fold the sheet as a thin shell of this thickness "
                        "(model units), which stretches a little where that lets it bend less (its strain is "
                        "reported); default: every length kept (isometric)")
+    if command == "fold":  # the subcommands after it are not needed
+        return parser
 
     report = sub.add_parser("report", help="run several solvers on one drawing and write error against run time",
                             description="Writes error_vs_time.csv, error_vs_time.png (needs matplotlib) and "
@@ -148,6 +181,8 @@ def build_parser():
     report.add_argument("--solvers", default="paper,dr,newton", help="comma-separated (default paper,dr,newton)")
     report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
     report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
+    if command == "report":  # the subcommands after it are not needed
+        return parser
 
     batch = sub.add_parser("batch", help="fold every setup of many .3dm files, in parallel", description=(
         "PATH is a file, a folder (searched recursively) or a glob. A drawing names its curves edge1, fold, "
@@ -174,6 +209,8 @@ def build_parser():
                             "processes, one task per file; the inputs and OUTDIR must be on a filesystem every "
                             "worker sees; the workers' threads set the parallelism (not --jobs); needs the cluster "
                             "extra")
+    if command == "batch":  # the subcommands after it are not needed
+        return parser
 
     pattern = sub.add_parser("pattern", help="write the cutting pattern of a folded run (SVG, DXF or PDF)",
                              description="The flat sheet at 1:1 in the drawing's units: the outline to cut, "
@@ -183,6 +220,8 @@ def build_parser():
     pattern.add_argument("-o", "--output", metavar="FILE", required=True, help="FILE.svg, FILE.dxf or FILE.pdf")
     pattern.add_argument("--run", metavar="NAME", help="the run (e.g. 'run 2'); default the last")
     pattern.add_argument("--rulings", action="store_true", help="draw the rulings for reference")
+    if command == "pattern":  # the subcommands after it are not needed
+        return parser
 
     sweep = sub.add_parser("sweep", help="fold one drawing at a series of angles (or division counts)", description=(
         "Each variant goes on its own sublayer (CURVED.IT::sweep N::angle A), all anchored the same way. An angle "
@@ -216,6 +255,8 @@ def build_parser():
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="fold a division sweep's variants on the Dask cluster at ADDRESS (tcp://HOST:8786; the "
                             "cluster extra); an angle sweep follows one branch of the fold and runs here")
+    if command == "sweep":  # the subcommands after it are not needed
+        return parser
 
     view = sub.add_parser("view", help="write a self-contained 3-D page of a result's run or sweep (view extra)",
                           description="One HTML file with plotly inside (nothing is fetched when it is opened): the "
@@ -226,6 +267,8 @@ def build_parser():
     view.add_argument("--run", metavar="NAME", help="a run or a sweep ('run 1', 'sweep 1'); default the last")
     view.add_argument("--colour-by", choices=("strain", "bending"), help="colour the sheet by strain or bending")
     view.add_argument("--no-rulings", action="store_true", help="leave the rulings out")
+    if command == "view":  # the subcommands after it are not needed
+        return parser
 
     preview = sub.add_parser("preview", help="render the folded networks of a .3dm to a PNG (needs matplotlib)",
                              description="Draws every run curvedit wrote into the file, panels shaded. "
@@ -234,6 +277,8 @@ def build_parser():
     preview.add_argument("--png", metavar="FILE", required=True, help="the picture to write")
     preview.add_argument("--run", metavar="NAME", help="only this run (e.g. 'run 1'); default all")
     preview.add_argument("--title", help="a title over the picture")
+    if command == "preview":  # the subcommands after it are not needed
+        return parser
 
     setup = sub.add_parser("rhino-setup", help="write the Rhino button and Grasshopper component scripts to a folder",
                            description="Copies the toolbar button script and the Grasshopper component's code, which "
@@ -259,10 +304,10 @@ def _prompt(args, document, stdin, stderr):
                           take_defaults=getattr(args, "defaults", False))
 
 
-def _document(path):
+def _document(path, guard=None):
     from .rhino_io import Document
 
-    document = Document(path)
+    document = Document(path, guard)
     if document.curve_count() < 3:
         raise InputError(f"{path}: has {document.curve_count()} curves; a fold needs three")
     return document
@@ -271,24 +316,29 @@ def _document(path):
 def cmd_fold(args, stdout, stderr, stdin=None):
     if args.model == "sheet" or args.input.lower().endswith(".fold"):
         return _fold_sheet(args, stdout, stderr, stdin)
-    from .commands import fold
+    # Options and output checked first, as plain values (numpy is not imported yet) ...
+    from .commands.fold_options import FoldOptions, parse_emit
     from .commands.output import plan_output
 
-    options = fold.FoldOptions(solver=args.solver, tol_strain=positive(args.tol, "--tol"),
-                               max_seconds=positive(args.max_seconds, "--max-seconds"),
-                               damping=positive(args.damping, "--damping"), hold_angle=not args.free,
-                               anchor=args.anchor, emit=fold.parse_emit(args.emit),
-                               keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
-                               export_pattern=args.export_pattern,
-                               thickness=positive(args.thickness, "--thickness"))
+    options = FoldOptions(solver=args.solver, tol_strain=positive(args.tol, "--tol"),
+                          max_seconds=positive(args.max_seconds, "--max-seconds"),
+                          damping=positive(args.damping, "--damping"), hold_angle=not args.free,
+                          anchor=args.anchor, emit=parse_emit(args.emit),
+                          keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
+                          export_pattern=args.export_pattern, thickness=positive(args.thickness, "--thickness"))
     if args.export_pattern:
         from .commands.pattern import check_pattern_path
 
         check_pattern_path(args.export_pattern)
     plan = plan_output(args.input, args.output, in_place=args.in_place, overwrite=args.overwrite,
                        append=args.append, export_fold=args.export_fold)
-    with plan:
-        document = _document(plan.read_from)
+    from .rhino_io import start_guarded_read
+
+    # ... then the input's guarded read starts, and its child reads while numpy and the core are imported.
+    with plan, start_guarded_read(plan.read_from) as guard:
+        from .commands import fold
+
+        document = _document(plan.read_from, guard)
         run, run_name, written = fold.fold_into_document(document, _prompt(args, document, stdin, stderr), options,
                                                          plan)
     for warning in run.warnings:
@@ -500,14 +550,21 @@ def main(argv=None, stdout=None, stderr=None, stdin=None):
 def _main(argv, stdout, stderr, stdin):
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
-    parser = build_parser()
+    argv = join_negative_values(list(argv))
+    # The command named first is the one to run (else the whole parser: help, --version, a usage error).
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     try:
-        args = parser.parse_args(join_negative_values(list(argv)))
+        args = parser.parse_args(argv)
     except SystemExit as stop:  # --help, --version, usage errors
         return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
     if args.command is None:
         parser.print_help(stderr)
         return EXIT_BAD_INPUT
+    return _run(args, stdout, stderr, stdin)
+
+
+def _run(args, stdout, stderr, stdin):
+    """Run the parsed command; its exit code (errors written to ``stderr`` in one line)."""
     from .threads import blas_threads_for, start_blas_on_one_thread
 
     # The command runs BLAS on one thread (below): said before numpy is imported, OpenBLAS starts so.
