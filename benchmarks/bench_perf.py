@@ -245,8 +245,8 @@ def run_seconds(args, repeats, env=None, cwd=None):
     return min(times)
 
 
-#: The fold through ``main(argv)``: the command as a library call, the collector at Python's defaults and
-#: the interpreter's own exit (as the program ran before it set them, see curvedit_rhino.cli.main). The
+#: The fold through ``main(argv)``: the command as a library call, the collector at Python's defaults (as
+#: the program ran before it set them, see curvedit_rhino.cli.main). The
 #: adapter imports rhino3dm, not numpy, so the guarded read still starts before numpy is imported: how
 #: long the command then waits for its verdict is timed.
 MAIN_ARGV = """
@@ -357,7 +357,7 @@ def point_startup(repeats, tmp, installed=None):
     pooled = run_seconds([py, "-m", "curvedit_rhino.cli", *fold_args], repeats,
                          dict(env, OPENBLAS_NUM_THREADS=str(os.cpu_count())), cwd)
     rows.append(["curvedit fold (the program: python -m curvedit_rhino.cli)", f"{program:.3f}"])
-    rows.append(["the same fold through main(argv) (collector at Python's defaults, the interpreter's own exit)",
+    rows.append(["the same fold through main(argv) (the collector at Python's defaults)",
                  f"{library:.3f}"])
     rows.append([f"the program, OpenBLAS pool of {os.cpu_count()} asked (threadpoolctl limits it)", f"{pooled:.3f}"])
     done = subprocess.run([py, "-c", MAIN_ARGV, *fold_args], check=True, capture_output=True, text=True, env=env,
