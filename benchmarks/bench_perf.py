@@ -48,19 +48,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from benchmarks.markdown_log import load, say, table, write
 from curvedit_rhino import fold_polylines, geometry, rotation, sampling, threads
 from curvedit_rhino.rhino_io import Document, nurbs_data
 from curvedit_rhino.solvers import newton
 from curvedit_rhino.solvers.problem import FoldProblem
 from curvedit_rhino.solvers.settings import resolve
-
-LINES = []
-
-
-def say(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
 
 def best_of(repeats, fn):
     """(min seconds, last result) of ``repeats`` calls."""
@@ -77,18 +70,6 @@ def blas(limit):
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=limit, user_api="blas")
-
-
-def load():
-    return "load average " + ", ".join(f"{v:.2f}" for v in os.getloadavg()) + f" on {os.cpu_count()} cores"
-
-
-def table(header, rows):
-    say("| " + " | ".join(header) + " |")
-    say("|" + "---|" * len(header))
-    for row in rows:
-        say("| " + " | ".join(str(v) for v in row) + " |")
-    say()
 
 
 # -- 1 and 2: step acceptance --------------------------------------------------------------------
@@ -757,7 +738,7 @@ def main(argv=None):
         point_size([2000, 20000] if args.quick else [20000, 100000], args.repeats)
     say(f"Whole run: {time.perf_counter() - t0:.0f} s; {load()} at the end.")
     if args.markdown:
-        Path(args.markdown).write_text("\n".join(LINES) + "\n")
+        write(args.markdown)
 
 
 if __name__ == "__main__":

@@ -35,20 +35,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
-LINES = []
+from benchmarks.markdown_log import load, say, write  # noqa: E402
 
 #: The commit before the KKT assembly was kept (branch sheet-kkt's base).
 BEFORE = "e3d1dc6"
-
-
-def say(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
-
-def load():
-    return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
 
 
 def sheet_of(case, triangles):
@@ -448,7 +440,7 @@ def main(argv=None):
                     factorizers)
         part_seeds(args.triangles, [int(s) for s in args.seeds.split(",")], factorizers)
     if args.markdown:
-        args.markdown.write_text("\n".join(LINES) + "\n")
+        write(args.markdown)
     return 0
 
 

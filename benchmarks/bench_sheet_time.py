@@ -34,6 +34,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.markdown_log import load, say, write  # noqa: E402
 
 #: The branch's base: the solver with the dihedral Hessian by central differences of the gradient.
 BEFORE = "6f9d5b5"
@@ -50,16 +53,6 @@ DRAWINGS = {
     "two": ("two_pieces", {}),
 }
 
-LINES = []
-
-
-def say(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
-
-def load():
-    return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
 
 
 def sheet_of(root, case, triangles):
@@ -327,7 +320,7 @@ def main(argv=None):
         case, size, count = args.focus.split(":")
         focus(case, int(size), int(count), args.before, args.after)
     if args.markdown:
-        args.markdown.write_text("\n".join(LINES) + "\n")
+        write(args.markdown)
     return 0
 
 

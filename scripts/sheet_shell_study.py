@@ -18,7 +18,6 @@ A long study, not a test (about ten minutes; ``--quick`` one). Three parts, one 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -26,31 +25,14 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 import sheet_drawings as sd  # noqa: E402
 
+from benchmarks.markdown_log import load, say, table, write  # noqa: E402
 from curvedit_rhino.sheet import fold_sheet  # noqa: E402
 from curvedit_rhino.sheet.rulings import _Locator  # noqa: E402
-
-LINES = []
-
-
-def say(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
-
-def table(header, rows):
-    say("| " + " | ".join(header) + " |")
-    say("|" + "---|" * len(header))
-    for row in rows:
-        say("| " + " | ".join(str(v) for v in row) + " |")
-    say()
-
-
-def load():
-    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
 def fold(drawing, triangles, thickness):
@@ -213,7 +195,7 @@ def main(argv=None):
         part_time(1500 if args.quick else 5000, 0.006)
     say(f"Whole run: {time.perf_counter() - t0:.0f} s; {load()} at the end.")
     if args.markdown:
-        Path(args.markdown).write_text("\n".join(LINES) + "\n")
+        write(args.markdown)
 
 
 if __name__ == "__main__":
