@@ -136,6 +136,11 @@ class RhinoDocument:
     def unit_system(self):
         return unit_name(self.sc.doc.ModelUnitSystem)
 
+    @property
+    def path(self):
+        """The document's file, or "" while it is unsaved (the sheet command's summary names it)."""
+        return getattr(self.sc.doc, "Path", None) or ""
+
     def find(self, object_id):
         """A curve of the document by id (not yet sampled)."""
         rs = self.rs

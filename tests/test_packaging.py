@@ -9,7 +9,7 @@ import pytest
 from drawings import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
-SCRIPTS = ("curvedit_button.py", "curvedit_grasshopper.py", "README.md")
+SCRIPTS = ("curvedit_button.py", "curvedit_sheet_button.py", "curvedit_grasshopper.py", "README.md")
 
 
 @pytest.mark.parametrize("name", SCRIPTS)
@@ -23,6 +23,8 @@ def test_rhino_setup_writes_the_scripts_and_says_the_macro(tmp_path):
     assert code == 0, err
     button = dest / "curvedit_button.py"
     assert f'! _-ScriptEditor _Run "{button}"' in out
+    sheet_button = dest / "curvedit_sheet_button.py"
+    assert f'! _-ScriptEditor _Run "{sheet_button}"' in out
     for name in SCRIPTS:
         assert (dest / name).is_file()
     text = button.read_text()

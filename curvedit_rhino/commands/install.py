@@ -1,8 +1,8 @@
-"""``curvedit rhino-setup``: write the Rhino button and the Grasshopper component out of the installed package.
+"""``curvedit rhino-setup``: write the Rhino buttons and the Grasshopper component out of the installed package.
 
 A user who has only ``pip install``-ed curvedit-rhino (into Rhino 8's own
 Python, see ``docs/rhino.md``) has no checkout with a ``toolbar/`` folder:
-the two scripts ship as package data (``curvedit_rhino/toolbar/``), and
+the scripts ship as package data (``curvedit_rhino/toolbar/``), and
 this command copies them to a folder and says the toolbar macro to paste.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ from ..errors import InputError
 #: The scripts shipped in the package, and what each is.
 SCRIPTS = {
     "curvedit_button.py": "the CURVED.IT button (Rhino 8, Python 3)",
+    "curvedit_sheet_button.py": "the CURVED.IT sheet button: outline, holes, creases (Rhino 8, Python 3)",
     "curvedit_grasshopper.py": "the Grasshopper script component's code",
     "README.md": "how to set them up",
 }
@@ -89,12 +90,14 @@ def write_scripts(destination=None, *, overwrite=False, keep_requirement=False):
 
 def setup_text(written):
     """What ``rhino-setup`` prints: the files, the toolbar macro, the Grasshopper steps."""
-    button, grasshopper = written[0], written[1]
+    button, sheet_button, grasshopper = written[0], written[1], written[2]
     return "\n".join([
         *(f"wrote {path}" for path in written),
         "",
         "Rhino 8 toolbar button (right-click a toolbar, New Button), left mouse button command:",
         f"  {toolbar_macro(button)}",
+        "and, for the sheet model (outline, holes, creases), a second button's:",
+        f"  {toolbar_macro(sheet_button)}",
         "",
         "Grasshopper: place a Script component (Python 3), paste the code of",
         f"  {grasshopper}",

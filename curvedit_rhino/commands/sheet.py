@@ -137,7 +137,8 @@ def ask_sheet_inputs(prompt, user_text_angle):
     return outlines, holes, creases, list(angles)
 
 
-def _angle_of(curve):
+def angle_of(curve):
+    """A crease's own default angle, its ``curvedit.angle`` user text, or None."""
     text = curve.user_text.get("curvedit.angle")
     try:
         return None if text in (None, "") else float(text)
@@ -147,9 +148,15 @@ def _angle_of(curve):
 
 def sheet_command(document, prompt, options):
     """Ask, fold the sheet, gate; returns a SheetRun ready for :func:`sheet_records`."""
+    return fold_sheet_inputs(document, ask_sheet_inputs(prompt, angle_of), options)
+
+
+def fold_sheet_inputs(document, inputs, options):
+    """Fold the sheet of answered prompts ((outlines, holes, creases, angles) of :func:`ask_sheet_inputs`) and
+    gate; returns a SheetRun. ``document`` samples the curves and knows its tolerance and path."""
     from ..sheet import fold_sheet
 
-    outlines, holes, creases, angles = ask_sheet_inputs(prompt, _angle_of)
+    outlines, holes, creases, angles = inputs
     result = fold_sheet([document.sample(c) for c in outlines], [document.sample(c) for c in creases], angles,
                         holes=[document.sample(c) for c in holes], mesh_size=options.mesh_size,
                         triangles=options.triangles, absolute_tolerance=document.absolute_tolerance,
