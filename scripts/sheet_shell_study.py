@@ -14,6 +14,8 @@ A long study, not a test (about ten minutes; ``--quick`` one). Three parts, one 
    mean edge length.
 2. The 3-crease annulus at (40, -40, 40), which no isometric form of these meshes reaches, as a shell.
 3. Every test drawing at about 5,000 triangles as a shell: iterations and seconds.
+
+and a picture of the second, docs/sheet_annulus3_shell.png (``--picture-only`` makes it alone).
 """
 from __future__ import annotations
 
@@ -160,6 +162,32 @@ def part_three_creases(counts, thickness):
            "mean crease angles, degrees"], rows)
 
 
+def picture(thickness, triangles=2500, path=ROOT / "docs" / "sheet_annulus3_shell.png"):
+    """The 3-crease annulus folded as a shell, as a picture (needs matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    drawing = sd.annulus(3)
+    result = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                        triangles=triangles, thickness=thickness, max_seconds=900, rulings=False)
+    x = result.folded
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(111, projection="3d")
+    ax.plot_trisurf(x[:, 0], x[:, 1], x[:, 2], triangles=result.faces_vertices, color="0.85", shade=True, linewidth=0)
+    for chain, mean in zip(result.crease_chains, result.angle_mean):
+        ax.plot(*x[chain].T, color="royalblue" if mean > 0 else "crimson", lw=2)
+    ax.set_title(f"3 creases at 40 / -40 / 40 degrees, a shell {thickness:g} thick: {len(result.faces_vertices)} "
+                 f"triangles,\n{result.stop_reason}, max strain {result.max_strain:.1e}; valleys blue, mountain red",
+                 fontsize=9)
+    ax.set_box_aspect(np.ptp(x, axis=0) + 1e-9)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    say(f"![the 3-crease annulus as a shell {thickness:g} thick]({path.name})")
+    say()
+
+
 def part_time(count, thickness):
     say(f"## 3. Every test drawing at about {count:,} triangles as a shell {thickness:g} thick")
     say()
@@ -180,8 +208,15 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
     parser.add_argument("--markdown", metavar="FILE")
+    parser.add_argument("--picture-only", action="store_true",
+                        help="only the picture of the 3-crease annulus (docs/sheet_annulus3_shell.png)")
     args = parser.parse_args(argv)
     from threadpoolctl import threadpool_limits
+
+    if args.picture_only:
+        with threadpool_limits(1):
+            picture(0.006)
+        return
 
     counts = [600, 1250, 2500] if args.quick else [600, 1250, 2500, 5000, 10000]
     say("# The sheet as a thin shell: convergence on refinement (scripts/sheet_shell_study.py)")
@@ -192,6 +227,7 @@ def main(argv=None):
     with threadpool_limits(1):
         part_refinement(counts, [None, 0.006, 0.003])
         part_three_creases(counts[:3], 0.006)
+        picture(0.006)
         part_time(1500 if args.quick else 5000, 0.006)
     say(f"Whole run: {time.perf_counter() - t0:.0f} s; {load()} at the end.")
     if args.markdown:
