@@ -362,6 +362,9 @@ def _fold_sheet(args, stdout, stderr, stdin):
     from .prompts import HeadlessPrompt, parse_integer
     from .rhino_io import Document
 
+    if args.tol is not None and args.shell_thickness is not None:
+        raise InputError("--tol: does not apply with --shell-thickness (a shell's strain is part of its answer, "
+                         "reported, not held to a tolerance)")
     options = sheet.SheetOptions(mesh_size=positive(args.mesh_size, "--mesh-size"),
                                  triangles=None if args.triangles is None else parse_integer(
                                      args.triangles, "--triangles", 2, 10_000_000),

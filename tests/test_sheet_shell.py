@@ -148,3 +148,10 @@ def test_a_fold_crease_pattern_folds_as_a_shell(tmp_path, samples):
     assert code == 0, stderr
     info = json.loads(stdout)
     assert info["converged"] and info["shell_thickness"] == 0.01 and info["max_strain"] > 0
+
+
+def test_a_strain_tolerance_with_a_shell_is_refused_in_one_line(tmp_path, samples):
+    code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
+                              "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
+                              "--shell-thickness", "0.01", "--tol", "1e-6", "--defaults")
+    assert code == 2 and "--tol" in stderr and len(stderr.strip().splitlines()) == 1
