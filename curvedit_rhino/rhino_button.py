@@ -234,8 +234,9 @@ class RhinoPrompt(Prompt):
         if geometry is None:
             self.say(f"object {object_id}: is not a curve")
             return None
-        if geometry.IsClosed:
-            self.say(f"{curve.label}: is closed; curved folding needs open curves")
+        refusal = self._refusal(curve, geometry)
+        if refusal is not None:
+            self.say(refusal)
             return None
         try:
             self.document.sample(curve)
@@ -244,6 +245,10 @@ class RhinoPrompt(Prompt):
             return None
         self.picked.append(curve)
         return curve
+
+    def _refusal(self, curve, geometry):
+        """Why this curve cannot be picked here (one line), or None: the grid folds open curves only."""
+        return f"{curve.label}: is closed; curved folding needs open curves" if geometry.IsClosed else None
 
     def first_pick(self):
         """The first curve (edge curve, or an earlier run's edge row), kept for :meth:`get_curve`."""

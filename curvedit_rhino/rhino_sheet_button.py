@@ -85,26 +85,11 @@ class RhinoSheetPrompt(RhinoPrompt):
         getter.AddOptionToggle("Rulings", self._values["rulings"])
         return {}
 
-    def _checked(self, object_id):
-        """The pick, sampled, or None (said on the command line): outlines and holes closed, none twice."""
-        curve = self.document.find(object_id)
-        if any(other.id == curve.id for other in self.picked):
-            self.say(f"{curve.label}: is picked already; pick another curve")
-            return None
-        geometry = self.rs.coercecurve(object_id)
-        if geometry is None:
-            self.say(f"object {object_id}: is not a curve")
-            return None
+    def _refusal(self, curve, geometry):
+        """Outlines and holes must be closed; creases may be open or closed."""
         if self._closed and not geometry.IsClosed:
-            self.say(f"{curve.label}: is open; an outline or a hole must be a closed curve")
-            return None
-        try:
-            self.document.sample(curve)
-        except InputError as error:
-            self.say(str(error))
-            return None
-        self.picked.append(curve)
-        return curve
+            return f"{curve.label}: is open; an outline or a hole must be a closed curve"
+        return None
 
     def has_answer(self, key):
         return False
