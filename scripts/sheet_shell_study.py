@@ -14,6 +14,7 @@ A long study, not a test (about ten minutes; ``--quick`` one). Three parts, one 
    mean edge length.
 2. The 3-crease annulus at (40, -40, 40), which no isometric form of these meshes reaches, as a shell.
 3. Every test drawing at about 5,000 triangles as a shell: iterations and seconds.
+4. The shell solve's error (its stationarity) against run time, step by step, on the 1-crease annulus.
 
 and a picture of the second, docs/sheet_annulus3_shell.png (``--picture-only`` makes it alone).
 """
@@ -188,6 +189,37 @@ def picture(thickness, triangles=2500, path=ROOT / "docs" / "sheet_annulus3_shel
     say()
 
 
+def part_error_against_time(count, thickness):
+    """The shell solve's error against its run time: the energy's gradient over the bending's, step by step."""
+    say(f"## 4. Error against run time: the 1-crease annulus at about {count:,} triangles, a shell "
+        f"{thickness:g} thick")
+    say()
+    say(f"One BLAS thread, {load()}. Each row is one step of the solve (from its trace): the seconds since the "
+        "fold began (its triangulation included), Gauss-Newton or Newton, the step length taken, the stationarity "
+        "before the step (the energy's gradient over the bending's, the solver's error: converged at 1e-4) and the "
+        "largest strain after it. Of the continuation's Gauss-Newton steps, only the last of each angle is shown.")
+    say()
+    drawing = sd.annulus(1)
+    rows, t0 = [], time.perf_counter()
+
+    def trace(_, values):
+        rows.append((time.perf_counter() - t0, values))
+
+    result = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                        triangles=count, thickness=thickness, max_seconds=900, rulings=False, trace=trace)
+    table_rows = []
+    for k, (seconds, v) in enumerate(rows):
+        # A continuation step's rows are shown where it ends (the next row starts from a new angle's stationarity).
+        last_of_stage = k + 1 == len(rows) or rows[k + 1][1]["stationarity"] > 100 * max(v["stationarity"], 1e-300)
+        if v["newton"] or last_of_stage:
+            table_rows.append([f"{seconds:.2f}", "Newton" if v["newton"] else "Gauss-Newton", f"{v['alpha']:g}",
+                               f"{v['stationarity']:.2e}", f"{v['strain']:.2e}"])
+    table(["s", "step", "length", "stationarity before", "max strain after"], table_rows)
+    say(f"{result.stop_reason} in {result.iterations} iterations, {result.seconds:.2f} s; stationarity "
+        f"{result.stationarity:.1e} at the end.")
+    say()
+
+
 def part_time(count, thickness):
     say(f"## 3. Every test drawing at about {count:,} triangles as a shell {thickness:g} thick")
     say()
@@ -229,6 +261,7 @@ def main(argv=None):
         part_three_creases(counts[:3], 0.006)
         picture(0.006)
         part_time(1500 if args.quick else 5000, 0.006)
+        part_error_against_time(1500 if args.quick else 5000, 0.006)
     say(f"Whole run: {time.perf_counter() - t0:.0f} s; {load()} at the end.")
     if args.markdown:
         write(args.markdown)
