@@ -155,3 +155,24 @@ def test_a_strain_tolerance_with_a_shell_is_refused_in_one_line(tmp_path, sample
                               "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
                               "--shell-thickness", "0.01", "--tol", "1e-6", "--defaults")
     assert code == 2 and "--tol" in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_a_shell_started_from_its_own_form_is_converged_at_once():
+    sheet = _sheet(sd.annulus(1), 300)
+    first = solve_thick_sheet(sheet, 0.006)
+    again = solve_thick_sheet(sheet, 0.006, start=first.positions)
+    assert first.converged and again.converged and again.iterations <= 2
+    assert np.allclose(again.positions, first.positions, atol=1e-9)
+
+
+def test_thinner_shells_lead_to_an_isometric_form_that_the_isometric_solver_finishes():
+    from curvedit_rhino.sheet.shell import thin_limit
+    from curvedit_rhino.sheet.solve import solve_sheet
+
+    sheet = _sheet(sd.annulus(1), 300)
+    x, rungs = thin_limit(sheet, strain=1e-10, max_seconds=120)
+    strains = [float(np.abs(sheet.springs.strains(s.positions)).max()) for _, s in rungs]
+    assert strains[-1] <= 1e-10 and all(b < a for a, b in zip(strains, strains[1:]))  # thinner: less strain
+    assert [t for t, _ in rungs] == pytest.approx([0.012 * 0.5**k for k in range(len(rungs))])
+    finished = solve_sheet(sheet, start=x, attempts=())
+    assert finished.converged and np.abs(sheet.springs.strains(finished.positions)).max() <= 1e-9

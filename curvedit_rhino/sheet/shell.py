@@ -132,7 +132,7 @@ class ShellEnergy:
 
 def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, max_iterations=2000,  # noqa: C901
                       step_degrees=10.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, stage_steps=10,
-                      stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, factorizer="auto", trace=None):
+                      stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, factorizer="auto", trace=None, start=None):
     """Fold a sheet of thickness ``thickness`` to its creases' angles (see the module docstring).
 
     Parameters
@@ -162,6 +162,9 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         As for :func:`curvedit_rhino.sheet.solve.solve_sheet_once`.
     trace : callable, optional
         ``trace("shell", values)`` after every step (a diagnostic).
+    start : (n, 3) float, optional
+        A start instead of the perturbed flat sheet, at the full angles (no continuation): a thicker
+        shell's form, for a ladder of thicknesses (:func:`thin_limit`).
 
     Returns
     -------
@@ -252,6 +255,8 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     x[:, 2] += perturbation * size * np.random.default_rng(seed).standard_normal(len(x))
     largest = max((float(np.abs(t).max()) for t in sheet.crease_targets if len(t)), default=0.0)
     count = max(1, int(np.ceil(largest / step_degrees)))
+    if start is not None:
+        x, count = np.array(start, dtype=float).reshape(-1, 3), 1
     reason, stationarity, stages = None, np.nan, 0
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for fraction in np.arange(1, count + 1) / count:
@@ -316,3 +321,35 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     return SheetSolve(positions=x, converged=reason == CONVERGED, stop_reason=reason, message=message,
                       iterations=stats["iterations"], history=history, stationarity=stationarity, stages=stages,
                       reached=1.0 if reason == CONVERGED else 0.0, factor_seconds=stats["factor_seconds"])
+
+
+def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
+               log=None):
+    """The shells' ladder towards the isometric sheet: folded at ``thickest``, then thinner by ``factor``
+    from each form, until the largest strain is below ``strain`` (or ``max_seconds``).
+
+    Where it ends near an isometric form, :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last
+    form (``start=``) restores the lengths and lowers the bending on them exactly. On the 3-crease
+    annulus at equal angles, which no ladder of the isometric solver folds, it does on a 1,511-triangle
+    mesh (docs/sheet_thin_limit.md).
+
+    Returns
+    -------
+    x : (n, 3) float
+        The last form.
+    rungs : list of (thickness, SheetSolve)
+    """
+    t0 = time.perf_counter()
+    thickness, x, rungs = float(thickest), None, []
+    while True:
+        left = max_seconds - (time.perf_counter() - t0)
+        solve = solve_thick_sheet(sheet, thickness, start=x, max_seconds=max(left, 1.0), max_iterations=5000,
+                                  per_segment=per_segment)
+        x = solve.positions
+        rungs.append((thickness, solve))
+        if log is not None:
+            log(thickness, solve)
+        reached = float(np.abs(sheet.springs.strains(x)).max())
+        if reached <= strain or time.perf_counter() - t0 >= max_seconds or solve.stop_reason in (CANCELLED, DIVERGED):
+            return x, rungs
+        thickness *= factor
