@@ -326,12 +326,15 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
 def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
                log=None):
     """The shells' ladder towards the isometric sheet: folded at ``thickest``, then thinner by ``factor``
-    from each form, until the largest strain is below ``strain`` (or ``max_seconds``).
+    from each form, until the largest strain is below ``strain``.
 
-    Where it ends near an isometric form, :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last
-    form (``start=``) restores the lengths and lowers the bending on them exactly. On the 3-crease
-    annulus at equal angles, which no ladder of the isometric solver folds, it does on a 1,511-triangle
-    mesh (docs/sheet_thin_limit.md).
+    It also ends where the strain stops falling (three rungs in a row that lower it by less than a
+    fifth: no isometric form lies along this path on this mesh), below a thickness of 1e-9 of the
+    sheet's size, or at ``max_seconds``. Where it ends near an isometric form,
+    :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last form (``start=``) restores the
+    lengths and lowers the bending on them exactly. On the 3-crease annulus at equal angles, which
+    no ladder of the isometric solver folds, it does on a 1,511-triangle mesh
+    (docs/sheet_thin_limit.md).
 
     Returns
     -------
@@ -340,7 +343,8 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
     rungs : list of (thickness, SheetSolve)
     """
     t0 = time.perf_counter()
-    thickness, x, rungs = float(thickest), None, []
+    thinnest = 1e-9 * float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    thickness, x, rungs, reached, slow = float(thickest), None, [], np.inf, 0
     while True:
         left = max_seconds - (time.perf_counter() - t0)
         solve = solve_thick_sheet(sheet, thickness, start=x, max_seconds=max(left, 1.0), max_iterations=5000,
@@ -349,7 +353,9 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
         rungs.append((thickness, solve))
         if log is not None:
             log(thickness, solve)
-        reached = float(np.abs(sheet.springs.strains(x)).max())
-        if reached <= strain or time.perf_counter() - t0 >= max_seconds or solve.stop_reason in (CANCELLED, DIVERGED):
+        last, reached = reached, float(np.abs(sheet.springs.strains(x)).max())
+        slow = slow + 1 if reached > 0.8 * last else 0
+        if reached <= strain or slow >= 3 or thickness * factor < thinnest \
+                or time.perf_counter() - t0 >= max_seconds or solve.stop_reason in (CANCELLED, DIVERGED):
             return x, rungs
         thickness *= factor
