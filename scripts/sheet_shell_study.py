@@ -12,7 +12,7 @@ A long study, not a test (about ten minutes; ``--quick`` one). Three parts, one 
    annulus is round, so the saddle may turn about its centre from mesh to mesh, and the least distance
    over the flat sheet's turns and mirror images is taken). Orders from successive differences, in the
    mean edge length.
-2. The 3-crease annulus at (40, -40, 40), which no isometric form of these meshes reaches, as a shell.
+2. The 3-crease annulus at (40, -40, 40), which the isometric solver's ladders do not fold, as a shell.
 3. Every test drawing at about 5,000 triangles as a shell: iterations and seconds.
 4. The shell solve's error (its stationarity) against run time, step by step, on the 1-crease annulus.
 

@@ -13,7 +13,7 @@ SAMPLES = HERE.parent / "samples_3dm"
 GOLDEN = HERE / "golden_sheet"
 TRIANGLES = "1000"  # small meshes keep the regression fast; the study refines them
 
-#: Samples folded as a shell of this thickness: no isometric form of their meshes is reached (docs/sheet_shell.md).
+#: Samples folded as a shell of this thickness: the isometric solver's ladders do not fold them (docs/sheet_shell.md).
 SHELL_THICKNESS = {"sheet_annulus_3creases": "0.006"}
 
 

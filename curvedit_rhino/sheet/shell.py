@@ -15,8 +15,8 @@ third of each triangle beside it), so the energy minimised is
 pins held by stiff penalty rows (``HARD``). Since ``a_e`` scales with the
 area, ``t`` means the same sheet on every mesh: its bending converges on
 refinement where the isometric sheet's does not (docs/sheet_shell.md),
-and it folds what no isometric form of the mesh reaches (the 3-crease
-pleated annulus). The strain it takes is reported, never hidden: the
+and it folds what the isometric solver's ladders do not reach (the
+3-crease pleated annulus). The strain it takes is reported, never hidden: the
 result's ``max_strain`` is the sheet's, not a tolerance's.
 
 The steps are those of the isometric solver's thick sheet (the KKT system of
