@@ -170,6 +170,9 @@ def build_parser(command=None):
     sheet.add_argument("--shell-thickness", metavar="T", help="fold the sheet as a thin shell of this thickness "
                        "(model units), which stretches a little where that lets it bend less (its strain is "
                        "reported); default: every length kept (isometric)")
+    sheet.add_argument("--thin-limit", action="store_true", help="reach the isometric sheet through thinner and "
+                       "thinner shells (slower; folds some drawings the default does not, such as three equal creases "
+                       "on a fine enough mesh)")
     if command == "fold":  # the subcommands after it are not needed
         return parser
 
@@ -362,6 +365,9 @@ def _fold_sheet(args, stdout, stderr, stdin):
     from .prompts import HeadlessPrompt, parse_integer
     from .rhino_io import Document
 
+    if args.thin_limit and args.shell_thickness is not None:
+        raise InputError("--thin-limit: reaches the isometric sheet through shells; it does not apply with "
+                         "--shell-thickness")
     if args.tol is not None and args.shell_thickness is not None:
         raise InputError("--tol: does not apply with --shell-thickness (a shell's strain is part of its answer, "
                          "reported, not held to a tolerance)")
@@ -372,7 +378,8 @@ def _fold_sheet(args, stdout, stderr, stdin):
                                  max_seconds=positive(args.max_seconds, "--max-seconds"),
                                  keep_unconverged=args.keep_unconverged, export_fold=args.export_fold,
                                  rulings=not args.no_rulings,
-                                 shell_thickness=positive(args.shell_thickness, "--shell-thickness"))
+                                 shell_thickness=positive(args.shell_thickness, "--shell-thickness"),
+                                 thin_limit=args.thin_limit)
     from_pattern = args.input.lower().endswith(".fold")
     if from_pattern and args.in_place:
         raise InputError("--in-place: a FOLD crease pattern is read, not written; give -o OUTPUT.3dm")

@@ -176,3 +176,17 @@ def test_thinner_shells_lead_to_an_isometric_form_that_the_isometric_solver_fini
     assert [t for t, _ in rungs] == pytest.approx([0.012 * 0.5**k for k in range(len(rungs))])
     finished = solve_sheet(sheet, start=x, attempts=())
     assert finished.converged and np.abs(sheet.springs.strains(finished.positions)).max() <= 1e-9
+
+
+def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, samples):
+    code, stdout, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
+                                   "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
+                                   "--triangles", "300", "--thin-limit", "--defaults", "--json")
+    assert code == 0, stderr
+    info = json.loads(stdout)
+    assert info["converged"] and info["max_strain"] <= 1e-9 and info["shell_thickness"] is None
+    assert "from a ladder of" in info["message"] and "shells" in info["message"]
+    code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "p.3dm", "--model", "sheet",
+                              "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
+                              "--thin-limit", "--shell-thickness", "0.01", "--defaults")
+    assert code == 2 and "--thin-limit" in stderr and len(stderr.strip().splitlines()) == 1

@@ -49,6 +49,8 @@ class SheetOptions:
     shell_thickness : float, optional
         Fold the sheet as a thin shell of this thickness (model units), which stretches a little
         (its strain is reported); None: the isometric sheet.
+    thin_limit : bool
+        Reach the isometric sheet through thinner and thinner shells.
     """
 
     mesh_size: float | None = None
@@ -60,12 +62,15 @@ class SheetOptions:
     export_fold: str | None = None
     rulings: bool = True
     shell_thickness: float | None = None
+    thin_limit: bool = False
 
     @property
     def solve_options(self):
         options = {"per_segment": self.per_segment, "rulings": self.rulings}
         if self.shell_thickness is not None:
             options["thickness"] = self.shell_thickness
+        if self.thin_limit:
+            options["thin_limit"] = True
         if self.tol_strain is not None:
             options["tol_strain"] = self.tol_strain
         if self.max_seconds is not None:

@@ -146,7 +146,7 @@ def _check_angles(angles, count):
 def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, per_segment=False, joins=(),
                tol_strain=1e-9, max_seconds=60.0, max_iterations=2000, absolute_tolerance=None, snap_tolerance=None,
                free_seams=True, perturbation=1e-6, seed=0, rulings=True, blas_threads=1, thickness=None,
-               **solver_options):
+               thin_limit=False, **solver_options):
     """Fold a triangulated sheet along crease curves with the least bending.
 
     Parameters
@@ -183,6 +183,10 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
         Fold a sheet of this thickness (model units), which stretches a little where that lets it
         bend less (:mod:`.shell`): ``tol_strain`` then does not apply, and the result's
         ``max_strain`` is the strain it took. None (the default): the isometric sheet.
+    thin_limit : bool
+        Reach the isometric sheet through thinner and thinner shells
+        (:func:`.shell.solve_through_thin_limit`): slower, and it folds some drawings the isometric
+        solver's own ladders do not (three equal creases on a fine enough mesh).
     **solver_options
         Passed to :func:`curvedit_rhino.sheet.solve.solve_sheet` (or, with ``thickness``,
         :func:`curvedit_rhino.sheet.shell.solve_thick_sheet`).
@@ -194,13 +198,17 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     sheet, plane, mesh = flat_sheet(outlines, creases, angles, holes=holes, mesh_size=mesh_size, triangles=triangles,
                                     joins=joins, absolute_tolerance=absolute_tolerance,
                                     snap_tolerance=snap_tolerance, free_seams=free_seams)
+    if thin_limit and thickness is not None:
+        raise InputError("thin_limit: is the isometric sheet reached through shells; it does not apply with a "
+                         "thickness")
     return fold_flat_sheet(sheet, plane, mesh.crease_chains, thickness=thickness, per_segment=per_segment,
                            tol_strain=tol_strain, blas_threads=blas_threads, rulings=rulings, max_seconds=max_seconds,
-                           max_iterations=max_iterations, perturbation=perturbation, seed=seed, **solver_options)
+                           max_iterations=max_iterations, perturbation=perturbation, seed=seed, thin_limit=thin_limit,
+                           **solver_options)
 
 
 def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=False, tol_strain=1e-9,
-                    blas_threads=1, rulings=True, **solver_options):
+                    blas_threads=1, rulings=True, thin_limit=False, **solver_options):
     """Fold a flat sheet (of :func:`flat_sheet`, or a FOLD pattern's): the isometric sheet, or with
     ``thickness`` the thick one; the parameters are :func:`fold_sheet`'s.
 
@@ -217,6 +225,10 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
     from .solve import solve_sheet
 
     sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
+    if thin_limit:
+        from .shell import solve_through_thin_limit
+
+        solve_sheet = solve_through_thin_limit
     solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
     return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings)
 

@@ -359,3 +359,31 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
                 or time.perf_counter() - t0 >= max_seconds or solve.stop_reason in (CANCELLED, DIVERGED):
             return x, rungs
         thickness *= factor
+
+
+def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_seconds=600.0, **options):
+    """The isometric sheet reached through thinner and thinner shells: :func:`thin_limit`, then
+    :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last form, in one time budget.
+
+    ``options`` go to ``solve_sheet`` (``max_iterations``; the ladder's first shell starts, as
+    :func:`solve_thick_sheet` does, from the flat sheet perturbed with its own seed).
+
+    Returns
+    -------
+    SheetSolve
+        The isometric solve's, its iterations counting the ladder's and its message saying the ladder.
+    """
+    from .solve import solve_sheet
+
+    options.pop("perturbation", None)
+    options.pop("seed", None)
+    t0 = time.perf_counter()
+    x, rungs = thin_limit(sheet, max_seconds=max_seconds, per_segment=per_segment)
+    ladder_seconds = time.perf_counter() - t0
+    strain = float(np.abs(sheet.springs.strains(x)).max())
+    solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
+                        max_seconds=max(max_seconds - ladder_seconds, 1.0), **options)
+    solve.iterations += sum(s.iterations for _, s in rungs)
+    solve.message = (f"{solve.message}; from a ladder of {len(rungs)} shells, {rungs[0][0]:g} to {rungs[-1][0]:.3g} "
+                     f"thick ({ladder_seconds:.3g} s, its last strain {strain:.2g})")
+    return solve
