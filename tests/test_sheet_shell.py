@@ -186,6 +186,8 @@ def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, sa
     info = json.loads(stdout)
     assert info["converged"] and info["max_strain"] <= 1e-9 and info["shell_thickness"] is None
     assert "from a ladder of" in info["message"] and "shells" in info["message"]
+    ladder = float(info["message"].split("thick (")[1].split(" s,")[0])
+    assert info["seconds"] >= ladder  # the fold's time counts the ladder's
     code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "p.3dm", "--model", "sheet",
                               "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
                               "--thin-limit", "--shell-thickness", "0.01", "--defaults")

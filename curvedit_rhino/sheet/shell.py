@@ -384,6 +384,8 @@ def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_s
     solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
                         max_seconds=max(max_seconds - ladder_seconds, 1.0), **options)
     solve.iterations += sum(s.iterations for _, s in rungs)
+    if len(solve.history):
+        solve.history[:, 0] += ladder_seconds  # seconds since the ladder began: the fold's whole time
     solve.message = (f"{solve.message}; from a ladder of {len(rungs)} shells, {rungs[0][0]:g} to {rungs[-1][0]:.3g} "
                      f"thick ({ladder_seconds:.3g} s, its last strain {strain:.2g})")
     return solve
