@@ -74,6 +74,13 @@ class Sheet:
         return SpringLengths(self.edges_vertices, self.edges_restlength)
 
     @property
+    def faces_area(self):
+        """(f,) float: each triangle's area on the flat sheet."""
+        corners = self.vertices_xyz[self.faces_vertices][:, :, :2]
+        e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+        return 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+    @property
     def edge_hinge(self):
         """(m,) int: the hinge of each edge, -1 on the boundary."""
         out = np.full(len(self.edges_vertices), -1)

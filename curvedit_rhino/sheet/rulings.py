@@ -30,9 +30,7 @@ def shape_operators(sheet, x):
     """Per-vertex 2x2 shape operator on the flat sheet, (n, 2, 2) float, and per-triangle ones (f, 2, 2)."""
     flat = sheet.vertices_xyz[:, :2]
     faces = sheet.faces_vertices
-    corners = flat[faces]
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    area = sheet.faces_area
     theta = sheet.fold_angles(x)
     theta = np.where(sheet.hinge_bends, theta, 0.0)
     edges = sheet.edges_vertices[sheet.hinge_edge]

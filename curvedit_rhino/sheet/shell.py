@@ -79,10 +79,7 @@ def check_thickness(thickness, size):
 
 def edge_areas(sheet):
     """(m,) float: the flat area each edge stands for, a third of each triangle beside it (sums to the area)."""
-    flat = sheet.vertices_xyz[:, :2]
-    corners = flat[sheet.faces_vertices]
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    area = sheet.faces_area
     faces = sheet.edges_faces
     both = np.where(faces >= 0, area[np.maximum(faces, 0)], 0.0)
     return both.sum(axis=1) / 3.0
