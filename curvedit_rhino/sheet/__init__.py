@@ -198,9 +198,6 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     sheet, plane, mesh = flat_sheet(outlines, creases, angles, holes=holes, mesh_size=mesh_size, triangles=triangles,
                                     joins=joins, absolute_tolerance=absolute_tolerance,
                                     snap_tolerance=snap_tolerance, free_seams=free_seams)
-    if thin_limit and thickness is not None:
-        raise InputError("thin_limit: is the isometric sheet reached through shells; it does not apply with a "
-                         "thickness")
     return fold_flat_sheet(sheet, plane, mesh.crease_chains, thickness=thickness, per_segment=per_segment,
                            tol_strain=tol_strain, blas_threads=blas_threads, rulings=rulings, max_seconds=max_seconds,
                            max_iterations=max_iterations, perturbation=perturbation, seed=seed, thin_limit=thin_limit,
@@ -216,6 +213,9 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
     -------
     SheetResult
     """
+    if thin_limit and thickness is not None:
+        raise InputError("thin_limit: is the isometric sheet reached through shells; it does not apply with a "
+                         "thickness")
     if thickness is not None:
         from .shell import solve_thick_sheet
 

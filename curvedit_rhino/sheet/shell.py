@@ -321,7 +321,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
 
 
 def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
-               log=None):
+               perturbation=1e-6, seed=0, log=None):
     """The shells' ladder towards the isometric sheet: folded at ``thickest``, then thinner by ``factor``
     from each form, until the largest strain is below ``strain``.
 
@@ -332,6 +332,8 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
     lengths and lowers the bending on them exactly. On the 3-crease annulus at equal angles, which
     no ladder of the isometric solver folds, it does on a 1,511-triangle mesh
     (docs/sheet_thin_limit.md).
+
+    ``perturbation`` and ``seed`` perturb the first shell's flat start (:func:`solve_thick_sheet`).
 
     Returns
     -------
@@ -345,7 +347,7 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
     while True:
         left = max_seconds - (time.perf_counter() - t0)
         solve = solve_thick_sheet(sheet, thickness, start=x, max_seconds=max(left, 1.0), max_iterations=5000,
-                                  per_segment=per_segment)
+                                  per_segment=per_segment, perturbation=perturbation, seed=seed)
         x = solve.positions
         rungs.append((thickness, solve))
         if log is not None:
@@ -358,12 +360,13 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
         thickness *= factor
 
 
-def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_seconds=600.0, **options):
+def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_seconds=600.0, perturbation=1e-6,
+                             seed=0, **options):
     """The isometric sheet reached through thinner and thinner shells: :func:`thin_limit`, then
     :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last form, in one time budget.
 
-    ``options`` go to ``solve_sheet`` (``max_iterations``; the ladder's first shell starts, as
-    :func:`solve_thick_sheet` does, from the flat sheet perturbed with its own seed).
+    ``perturbation`` and ``seed`` go to the ladder's first shell, ``options`` to ``solve_sheet``
+    (``max_iterations``).
 
     Returns
     -------
@@ -372,10 +375,9 @@ def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_s
     """
     from .solve import solve_sheet
 
-    options.pop("perturbation", None)
-    options.pop("seed", None)
     t0 = time.perf_counter()
-    x, rungs = thin_limit(sheet, max_seconds=max_seconds, per_segment=per_segment)
+    x, rungs = thin_limit(sheet, max_seconds=max_seconds, per_segment=per_segment, perturbation=perturbation,
+                          seed=seed)
     ladder_seconds = time.perf_counter() - t0
     strain = float(np.abs(sheet.springs.strains(x)).max())
     solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
