@@ -342,12 +342,14 @@ class RhinoPrompt(Prompt):
             if curve is not None:
                 return curve
 
-    def _number(self, make, read, message, key, minimum, maximum):
+    def _number(self, make, read, message, key, minimum, maximum, default):
+        """A number from ``make()``'s getter (``key``: the option it answers, not shown beside it), ``default`` on
+        Enter; one out of range is said and asked again."""
         GetResult = self.Rhino.Input.GetResult
         while True:
             result, getter = self._run(make, message, skip=(key,))
             if result == GetResult.Nothing:
-                return getattr(self.options, key)
+                return default
             if result != GetResult.Number:
                 raise CancelledError("cancelled")
             value = read(getter)
@@ -374,7 +376,8 @@ class RhinoPrompt(Prompt):
             getter.AcceptNothing(True)
             return getter
 
-        value = cast(self._number(make, lambda g: cast(g.Number()), message, option, minimum, maximum))
+        value = cast(self._number(make, lambda g: cast(g.Number()), message, option, minimum, maximum,
+                                  getattr(self.options, option)))
         setattr(self.options, option, value)
         self.options.remember(self.sc)
         return value

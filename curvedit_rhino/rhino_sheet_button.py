@@ -122,6 +122,7 @@ class RhinoSheetPrompt(RhinoPrompt):
                 curves.append(curve)
 
     def get_real(self, key, message, default, minimum, maximum):
+        """A crease's angle; Enter takes ``default`` (its own user text's, else 60)."""
         Custom = self.Rhino.Input.Custom
 
         def make():
@@ -132,18 +133,7 @@ class RhinoSheetPrompt(RhinoPrompt):
             getter.AcceptNothing(True)
             return getter
 
-        GetResult = self.Rhino.Input.GetResult
-        while True:
-            result, getter = self._run(make, message)
-            if result == GetResult.Nothing:
-                return float(default)
-            if result != GetResult.Number:
-                raise CancelledError("cancelled")
-            value = float(getter.Number())
-            if minimum <= value <= maximum:
-                return value
-            self.say(f"{message.lower()} {value:g}: must be from {minimum:g} to {maximum:g}")
-
+        return float(self._number(make, lambda g: float(g.Number()), message, key, minimum, maximum, default))
 
 def run_sheet_button(rs, sc, Rhino=None):
     """The CURVED.IT sheet button. Returns 0 when it added the fold, 1 when cancelled or refused."""
