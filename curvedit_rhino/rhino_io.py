@@ -58,6 +58,10 @@ class CurveRef:
         return f"curve #{self.number}{name} ({self.id})"
 
 
+#: How a .3dm file starts.
+_MAGIC = b"3D Geometry File Format"
+
+
 class Document:
     """A .3dm file opened through rhino3dm.
 
@@ -81,7 +85,7 @@ class Document:
                 self.source_bytes = handle.read()
         except OSError as exc:
             raise InputError(f"{self.path}: cannot be read ({exc.strerror})") from None
-        if not self.source_bytes.startswith(b"3D Geometry File Format"):
+        if not self.source_bytes.startswith(_MAGIC):
             raise InputError(f"{self.path}: not a Rhino .3dm file")
         if guard is None:
             probe_read(self.path)
@@ -451,10 +455,6 @@ def start_guarded_read(path):
     return GuardedRead(path, background=True, fork=looks_like_3dm)
 
 
-#: How a .3dm file starts.
-_MAGIC = b"3D Geometry File Format"
-
-
 class GuardedRead:
     """A .3dm read once in a forked child, watched against its bounds, then judged.
 
@@ -696,7 +696,7 @@ def read_document_text(path):
     path = Path(path)
     try:
         with open(path, "rb") as handle:
-            if not handle.read(32).startswith(b"3D Geometry File Format"):
+            if handle.read(len(_MAGIC)) != _MAGIC:
                 return {}
     except OSError:
         return {}
