@@ -222,14 +222,13 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
         # A sheet that stretches folds a disk at any angles: the isometric refusal does not apply.
         solve = _run(solve_thick_sheet, sheet, blas_threads, thickness, per_segment=per_segment, **solver_options)
         return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings, thickness=thickness)
-    from .solve import solve_sheet
+    if thin_limit:
+        from .shell import solve_through_thin_limit as isometric
+    else:
+        from .solve import solve_sheet as isometric
 
     sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
-    if thin_limit:
-        from .shell import solve_through_thin_limit
-
-        solve_sheet = solve_through_thin_limit
-    solve = _run(solve_sheet, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
+    solve = _run(isometric, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
     return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings)
 
 
