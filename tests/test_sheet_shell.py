@@ -178,6 +178,20 @@ def test_thinner_shells_lead_to_an_isometric_form_that_the_isometric_solver_fini
     assert finished.converged and np.abs(sheet.springs.strains(finished.positions)).max() <= 1e-9
 
 
+def test_the_ladder_ends_at_the_first_rung_the_isometric_solver_finishes_from():
+    from curvedit_rhino.sheet.shell import solve_through_thin_limit, thin_limit
+
+    sheet = _sheet(sd.annulus(1), 300)
+    solve = solve_through_thin_limit(sheet, max_seconds=120)
+    assert solve.converged and np.abs(sheet.springs.strains(solve.positions)).max() <= 1e-9
+    rungs = int(solve.message.split("from a ladder of ")[1].split(" shells")[0])
+    last_strain = float(solve.message.split("its last strain ")[1].split(";")[0])
+    assert 1e-11 < last_strain <= 1e-5  # ended by a try, before the ladder's own end
+    _, full = thin_limit(sheet, max_seconds=120)
+    assert rungs < len(full)
+    assert np.abs(sheet.springs.strains(full[rungs - 1][1].positions)).max() == pytest.approx(last_strain, rel=0.05)  # as the message rounds it
+
+
 def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, samples):
     code, stdout, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
                                    "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",

@@ -321,7 +321,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
 
 
 def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
-               perturbation=1e-6, seed=0, log=None):
+               perturbation=1e-6, seed=0, log=None, until=None, until_strain=1e-5):
     """The shells' ladder towards the isometric sheet: folded at ``thickest``, then thinner by ``factor``
     from each form, until the largest strain is below ``strain``.
 
@@ -334,6 +334,9 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
     (docs/sheet_thin_limit.md).
 
     ``perturbation`` and ``seed`` perturb the first shell's flat start (:func:`solve_thick_sheet`).
+    ``until(x)``, where given, is asked after each rung whose largest strain is at most ``until_strain``;
+    where it returns True the ladder ends there (the isometric solver finishing from that rung, in
+    :func:`solve_through_thin_limit`).
 
     Returns
     -------
@@ -354,6 +357,9 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
             log(thickness, solve)
         last, reached = reached, float(np.abs(sheet.springs.strains(x)).max())
         slow = slow + 1 if reached > 0.8 * last else 0
+        if until is not None and reached <= until_strain and solve.stop_reason not in (CANCELLED, DIVERGED) \
+                and until(x):
+            return x, rungs
         if reached <= strain or slow >= 3 or thickness * factor < thinnest \
                 or time.perf_counter() - t0 >= max_seconds or solve.stop_reason in (CANCELLED, DIVERGED):
             return x, rungs
@@ -362,8 +368,14 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
 
 def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_seconds=600.0, perturbation=1e-6,
                              seed=0, **options):
-    """The isometric sheet reached through thinner and thinner shells: :func:`thin_limit`, then
-    :func:`curvedit_rhino.sheet.solve.solve_sheet` from its last form, in one time budget.
+    """The isometric sheet reached through thinner and thinner shells: :func:`thin_limit`, with
+    :func:`curvedit_rhino.sheet.solve.solve_sheet` tried from each rung whose strain is at most 1e-5,
+    in one time budget. The first try that converges ends the ladder; where none does, the isometric
+    solver runs once more from the ladder's last form.
+
+    A try from too thick a shell costs a few factorisations (the restoration's damped steps do not lower
+    the conditions' error there): on the 3-crease annulus at 1,511 triangles, 0.1 to 0.2 s each, where
+    each rung the tries save costs 10 to 20 s (docs/sheet_method.md, round 8).
 
     ``perturbation`` and ``seed`` go to the ladder's first shell, ``options`` to ``solve_sheet``
     (``max_iterations``).
@@ -371,20 +383,32 @@ def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_s
     Returns
     -------
     SheetSolve
-        The isometric solve's, its iterations counting the ladder's and its message saying the ladder.
+        The isometric solve's, its iterations counting the ladder's and the tries', its message saying
+        the ladder.
     """
     from .solve import solve_sheet
 
     t0 = time.perf_counter()
+    tries = []
+
+    def isometric(x):
+        left = max_seconds - (time.perf_counter() - t0)
+        solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
+                            max_seconds=max(left, 1.0), **options)
+        tries.append((time.perf_counter() - t0, solve))
+        return solve.converged
+
     x, rungs = thin_limit(sheet, max_seconds=max_seconds, per_segment=per_segment, perturbation=perturbation,
-                          seed=seed)
-    ladder_seconds = time.perf_counter() - t0
+                          seed=seed, until=isometric)
     strain = float(np.abs(sheet.springs.strains(x)).max())
-    solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
-                        max_seconds=max(max_seconds - ladder_seconds, 1.0), **options)
-    solve.iterations += sum(s.iterations for _, s in rungs)
+    if not (tries and tries[-1][1].converged):
+        isometric(x)
+    ended, solve = tries[-1]
+    ladder_seconds = ended - float(solve.history[-1, 0]) if len(solve.history) else ended
+    solve.iterations += sum(s.iterations for _, s in rungs) + sum(s.iterations for _, s in tries[:-1])
     if len(solve.history):
         solve.history[:, 0] += ladder_seconds  # seconds since the ladder began: the fold's whole time
     solve.message = (f"{solve.message}; from a ladder of {len(rungs)} shells, {rungs[0][0]:g} to {rungs[-1][0]:.3g} "
-                     f"thick ({ladder_seconds:.3g} s, its last strain {strain:.2g})")
+                     f"thick ({ladder_seconds:.3g} s, its last strain {strain:.2g}; the isometric solver tried "
+                     f"from {len(tries)} of them)")
     return solve
