@@ -84,46 +84,42 @@ def join_negative_values(argv):
     return out
 
 
-def build_parser(command=None):
-    """The ``curvedit`` parser; given the ``command`` to run, built only up to that command's subparser.
+def _add_selection(p):
+    """The curves, division count and angle of a fold, as flags (fold and report)."""
+    p.add_argument("--edge1", metavar="SEL", help="edge curve (curve1): object name, id, or #k (k-th curve)")
+    p.add_argument("--fold", metavar="SEL", action="append",
+                   help="fold curve (curve2); give it once per fold, in order, for several folds")
+    p.add_argument("--edge2", metavar="SEL", help="edge curve (curve3)")
+    p.add_argument("--divisions", metavar="N", help="division count (default 20)")
+    p.add_argument("--angle", metavar="DEG", help="fold angle in degrees, -180 to 180 (default 60); several "
+                                                  "folds: one value or one each, comma-separated (60,-45)")
 
-    argparse builds every argument of every subcommand up front, a few ms
-    of a small fold's start (fold's subparser comes first); a run of one
-    command needs only its own. Its help, errors and values are the same.
-    """
-    parser = _Parser(prog="curvedit", description="CURVED.IT curved folding for Rhino .3dm files, headless.")
-    parser.add_argument("--version", action="version", version=f"curvedit {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    def selection(p):
-        p.add_argument("--edge1", metavar="SEL", help="edge curve (curve1): object name, id, or #k (k-th curve)")
-        p.add_argument("--fold", metavar="SEL", action="append",
-                       help="fold curve (curve2); give it once per fold, in order, for several folds")
-        p.add_argument("--edge2", metavar="SEL", help="edge curve (curve3)")
-        p.add_argument("--divisions", metavar="N", help="division count (default 20)")
-        p.add_argument("--angle", metavar="DEG", help="fold angle in degrees, -180 to 180 (default 60); several "
-                                                      "folds: one value or one each, comma-separated (60,-45)")
+def _add_solving(p):
+    """The relaxation solver and its stops (fold, batch and sweep)."""
+    from .solvers.settings import SETTINGS, help_text
 
-    def solving(p):
-        from .solvers.settings import SETTINGS, help_text
+    p.add_argument("--solver", default="newton", choices=tuple(SETTINGS), help=f"relaxation solver: {help_text()}")
+    p.add_argument("--tol", metavar="X", help="max relative strain to reach (default: the solver's, above)")
+    p.add_argument("--max-seconds", metavar="S", help="time cap of the relaxation (default "
+                                                      f"{SETTINGS['newton'].max_seconds:g})")
 
-        p.add_argument("--solver", default="newton", choices=tuple(SETTINGS), help=f"relaxation solver: {help_text()}")
-        p.add_argument("--tol", metavar="X", help="max relative strain to reach (default: the solver's, above)")
-        p.add_argument("--max-seconds", metavar="S", help="time cap of the relaxation (default "
-                                                          f"{SETTINGS['newton'].max_seconds:g})")
 
-    def shaping(p):
-        """The fold options that shape the result, the same for fold and batch."""
-        holding = p.add_mutually_exclusive_group()
-        holding.add_argument("--free", action="store_true", help="the paper's rotate-then-relax: the crease angle "
-                             "is whatever the relaxation reaches (the network is a mechanism); default: held")
-        holding.add_argument("--hold-angle", action="store_true",
-                             help="hold each crease's mean angle at the requested one (the default; kept for scripts)")
-        p.add_argument("--anchor", default="edge1", choices=ANCHORS,
-                       help="the row placed on its drawn position by a best-fit rigid motion (default edge1)")
-        p.add_argument("--emit", metavar="LIST",
-                       help="what to write, of rows,columns,diagonals,mesh,curves,surfaces (default rows,columns)")
+def _add_shaping(p):
+    """The fold options that shape the result, the same for fold and batch."""
+    holding = p.add_mutually_exclusive_group()
+    holding.add_argument("--free", action="store_true", help="the paper's rotate-then-relax: the crease angle "
+                         "is whatever the relaxation reaches (the network is a mechanism); default: held")
+    holding.add_argument("--hold-angle", action="store_true",
+                         help="hold each crease's mean angle at the requested one (the default; kept for scripts)")
+    p.add_argument("--anchor", default="edge1", choices=ANCHORS,
+                   help="the row placed on its drawn position by a best-fit rigid motion (default edge1)")
+    p.add_argument("--emit", metavar="LIST",
+                   help="what to write, of rows,columns,diagonals,mesh,curves,surfaces (default rows,columns)")
 
+
+def _add_fold(sub):
+    """Add the ``curvedit fold`` subparser to ``sub``, the parser's subparsers action."""
     fold = sub.add_parser("fold", help="fold a sheet along a curve and write the folded polylines", description=(
         "Asks the paper's prompts (edge curve, fold curve, edge curve, division count, fold angle) or takes them "
         "as flags, folds, and writes rows and columns of the folded network on the layer CURVED.IT. A prompt "
@@ -140,11 +136,11 @@ def build_parser(command=None):
     existing.add_argument("--append", action="store_true", help="add this run to an existing output (its "
                                                               "earlier runs and edits are kept)")
     fold.add_argument("--defaults", action="store_true", help="take every default without asking (for scripts)")
-    selection(fold)
-    solving(fold)
+    _add_selection(fold)
+    _add_solving(fold)
     fold.add_argument("--damping", metavar="X", help="the paper solver's damping factor (default: half its "
                                                      "stable bound, 1/16 on this grid)")
-    shaping(fold)
+    _add_shaping(fold)
     fold.add_argument("--export-fold", metavar="FILE.fold",
                       help="also write a FOLD 1.2 file: the crease pattern and the folded form")
     fold.add_argument("--thickness", metavar="T", help="also write the sheet as a closed mesh of thickness T "
@@ -173,20 +169,22 @@ def build_parser(command=None):
     sheet.add_argument("--thin-limit", action="store_true", help="reach the isometric sheet through thinner and "
                        "thinner shells (slower; folds some drawings the default does not, such as three equal creases "
                        "on a fine enough mesh)")
-    if command == "fold":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_report(sub):
+    """Add the ``curvedit report`` subparser to ``sub``, the parser's subparsers action."""
     report = sub.add_parser("report", help="run several solvers on one drawing and write error against run time",
                             description="Writes error_vs_time.csv, error_vs_time.png (needs matplotlib) and "
                                         "report.md to DIR.")
     report.add_argument("input", metavar="INPUT.3dm")
-    selection(report)
+    _add_selection(report)
     report.add_argument("--solvers", default="paper,dr,newton", help="comma-separated (default paper,dr,newton)")
     report.add_argument("--max-seconds", metavar="S", default="10", help="time cap per solver (default 10)")
     report.add_argument("--out", metavar="DIR", required=True, help="folder for the report files")
-    if command == "report":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_batch(sub):
+    """Add the ``curvedit batch`` subparser to ``sub``, the parser's subparsers action."""
     batch = sub.add_parser("batch", help="fold every setup of many .3dm files, in parallel", description=(
         "PATH is a file, a folder (searched recursively) or a glob. A drawing names its curves edge1, fold, "
         "edge2 (or sets user text curvedit.role); several setups by suffix (edge1.2, fold.2, edge2.2), user text "
@@ -202,8 +200,8 @@ def build_parser(command=None):
     batch.add_argument("--jobs", metavar="N", help="parallel worker processes (default: the number of cores)")
     batch.add_argument("--divisions", metavar="N", help="division count where a drawing gives none (default 20)")
     batch.add_argument("--angle", metavar="DEG", help="fold angle where a drawing gives none (default 60)")
-    solving(batch)
-    shaping(batch)
+    _add_solving(batch)
+    _add_shaping(batch)
     batch.add_argument("--export-fold", action="store_true",
                        help="also write NAME.fold beside each output (NAME.SETUP.fold for several setups)")
     batch.add_argument("--force", action="store_true", help="rerun files whose output is up to date")
@@ -212,9 +210,10 @@ def build_parser(command=None):
                             "processes, one task per file; the inputs and OUTDIR must be on a filesystem every "
                             "worker sees; the workers' threads set the parallelism (not --jobs); needs the cluster "
                             "extra")
-    if command == "batch":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_pattern(sub):
+    """Add the ``curvedit pattern`` subparser to ``sub``, the parser's subparsers action."""
     pattern = sub.add_parser("pattern", help="write the cutting pattern of a folded run (SVG, DXF or PDF)",
                              description="The flat sheet at 1:1 in the drawing's units: the outline to cut, "
                                          "mountain and valley creases, optionally the rulings. A strip folded on an "
@@ -223,9 +222,10 @@ def build_parser(command=None):
     pattern.add_argument("-o", "--output", metavar="FILE", required=True, help="FILE.svg, FILE.dxf or FILE.pdf")
     pattern.add_argument("--run", metavar="NAME", help="the run (e.g. 'run 2'); default the last")
     pattern.add_argument("--rulings", action="store_true", help="draw the rulings for reference")
-    if command == "pattern":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_sweep(sub):
+    """Add the ``curvedit sweep`` subparser to ``sub``, the parser's subparsers action."""
     sweep = sub.add_parser("sweep", help="fold one drawing at a series of angles (or division counts)", description=(
         "Each variant goes on its own sublayer (CURVED.IT::sweep N::angle A), all anchored the same way. An angle "
         "sweep follows one branch of the fold: each angle starts from the previous one with the angle held, so "
@@ -246,7 +246,7 @@ def build_parser(command=None):
                        help="division count, or a series (10:40:10) for a division sweep at the first angle")
     sweep.add_argument("--anchor", default="edge1", choices=ANCHORS,
                        help="the row every variant places on its drawn position (default edge1)")
-    solving(sweep)
+    _add_solving(sweep)
     sweep.add_argument("--keep-unconverged", action="store_true", help="write variants that did not converge, "
                                                                      "flagged")
     sweep.add_argument("--export-fold", metavar="FILE.fold", help="a FOLD file with one folded frame per angle")
@@ -258,9 +258,10 @@ def build_parser(command=None):
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="fold a division sweep's variants on the Dask cluster at ADDRESS (tcp://HOST:8786; the "
                             "cluster extra); an angle sweep follows one branch of the fold and runs here")
-    if command == "sweep":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_view(sub):
+    """Add the ``curvedit view`` subparser to ``sub``, the parser's subparsers action."""
     view = sub.add_parser("view", help="write a self-contained 3-D page of a result's run or sweep (view extra)",
                           description="One HTML file with plotly inside (nothing is fetched when it is opened): the "
                                       "folded sheet shaded, creases in mountain and valley colours, rulings, orbit "
@@ -270,9 +271,10 @@ def build_parser(command=None):
     view.add_argument("--run", metavar="NAME", help="a run or a sweep ('run 1', 'sweep 1'); default the last")
     view.add_argument("--colour-by", choices=("strain", "bending"), help="colour the sheet by strain or bending")
     view.add_argument("--no-rulings", action="store_true", help="leave the rulings out")
-    if command == "view":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_preview(sub):
+    """Add the ``curvedit preview`` subparser to ``sub``, the parser's subparsers action."""
     preview = sub.add_parser("preview", help="render the folded networks of a .3dm to a PNG (needs matplotlib)",
                              description="Draws every run curvedit wrote into the file, panels shaded. "
                                          "pip install 'curvedit-rhino[plot]'.")
@@ -280,9 +282,10 @@ def build_parser(command=None):
     preview.add_argument("--png", metavar="FILE", required=True, help="the picture to write")
     preview.add_argument("--run", metavar="NAME", help="only this run (e.g. 'run 1'); default all")
     preview.add_argument("--title", help="a title over the picture")
-    if command == "preview":  # the subcommands after it are not needed
-        return parser
 
+
+def _add_rhino_setup(sub):
+    """Add the ``curvedit rhino-setup`` subparser to ``sub``, the parser's subparsers action."""
     setup = sub.add_parser("rhino-setup", help="write the Rhino button and Grasshopper component scripts to a folder",
                            description="Copies the toolbar button script and the Grasshopper component's code, which "
                                        "ship in the package, to DIR (default ~/CURVED.IT) and prints the toolbar "
@@ -292,6 +295,29 @@ def build_parser(command=None):
     setup.add_argument("--overwrite", action="store_true", help="replace scripts of another version there")
     setup.add_argument("--keep-requirement", action="store_true",
                        help="keep the scripts' '# r: curvedit-rhino' line (once the package is on an index)")
+
+
+#: The subcommands in the order ``curvedit --help`` lists them, each with the function that adds its subparser.
+SUBPARSERS = {"fold": _add_fold, "report": _add_report, "batch": _add_batch, "pattern": _add_pattern,
+              "sweep": _add_sweep, "view": _add_view, "preview": _add_preview, "rhino-setup": _add_rhino_setup}
+
+
+def build_parser(command=None):
+    """The ``curvedit`` parser; given the ``command`` to run, built only up to that command's subparser.
+
+    argparse builds every argument of every subcommand up front, a few ms
+    of a small fold's start (fold's subparser comes first); a run of one
+    command needs only its own. Its help, errors and values are the same.
+    The subparsers are added in :data:`SUBPARSERS` order; all of them when
+    ``command`` is None or not one of them.
+    """
+    parser = _Parser(prog="curvedit", description="CURVED.IT curved folding for Rhino .3dm files, headless.")
+    parser.add_argument("--version", action="version", version=f"curvedit {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, add_subparser in SUBPARSERS.items():
+        add_subparser(sub)
+        if name == command:  # the subcommands after it are not needed
+            break
     return parser
 
 

@@ -174,8 +174,13 @@ def test_the_program_keeps_the_exit_code(tmp_path, samples):
 
 
 
+def subcommands(parser):
+    """The parser's subparsers by name, in the order its help lists them."""
+    return next(action for action in parser._actions if isinstance(action, argparse._SubParsersAction)).choices
+
+
 def subparser(parser, name):
-    return next(action for action in parser._actions if isinstance(action, argparse._SubParsersAction)).choices[name]
+    return subcommands(parser)[name]
 
 
 @pytest.mark.parametrize("command", sorted(cli.COMMANDS))
@@ -190,3 +195,12 @@ def test_a_parser_built_for_one_command_helps_and_parses_as_the_whole_one(comman
 #: Each command's required arguments, where they are not an input and -o.
 ARGUMENTS = {"report": ["IN.3dm", "--out", "DIR"], "preview": ["IN.3dm", "--png", "p.png"],
              "sweep": ["IN.3dm", "--angle", "0:30:15"], "rhino-setup": []}
+
+
+def test_the_table_builds_every_command_and_a_parser_for_one_stops_after_it():
+    names = list(cli.SUBPARSERS)
+    assert sorted(names) == sorted(cli.COMMANDS)  # every command runnable is in the table, and only those
+    assert list(subcommands(cli.build_parser())) == names
+    assert list(subcommands(cli.build_parser("no-such-command"))) == names
+    for count, name in enumerate(names, start=1):
+        assert list(subcommands(cli.build_parser(name))) == names[:count]
