@@ -206,3 +206,15 @@ def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, sa
                               "--outline", "outline", "--crease", "crease.1", "--crease", "crease.2",
                               "--thin-limit", "--shell-thickness", "0.01", "--defaults")
     assert code == 2 and "--thin-limit" in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_a_sheet_the_isometric_ladders_leave_unfolded_names_the_shells_routes(tmp_path, samples):
+    args = ("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
+            "--outline", "outline", "--hole", "hole", "--crease", "crease.1", "--crease", "crease.2", "--crease",
+            "crease.3", "--angle", "40,-40,40", "--triangles", "300", "--max-seconds", "1", "--defaults")
+    code, _, stderr = run_cli(*args)
+    assert code == 3 and not (tmp_path / "o.3dm").exists()
+    assert "--thin-limit" in stderr and "--shell-thickness" in stderr and len(stderr.strip().splitlines()) == 1
+    # Folded as a shell, nothing is suggested (the shell's own stops say theirs).
+    code, _, stderr = run_cli(*args, "--shell-thickness", "0.006")
+    assert "--thin-limit" not in stderr

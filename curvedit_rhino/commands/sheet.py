@@ -22,6 +22,7 @@ from .. import __version__
 from ..conventions import MOUNTAIN_COLOR, VALLEY_COLOR
 from ..errors import InputError
 from ..records import MESH, POLYLINE, Record
+from ..solvers.stops import MAX_ITERATIONS, MAX_SECONDS, STALLED
 from .fold import DEFAULT_ANGLE, RunOfResult, gate, solve_summary
 
 OUTLINE_PROMPT = "Select outline curve"
@@ -168,8 +169,24 @@ def fold_sheet_inputs(document, inputs, options):
                         **options.solve_options)
     run = SheetRun(outlines=outlines, holes=holes, creases=creases, angles=angles, options=options, result=result,
                    source=str(document.path))
+    _suggest_other_routes(result, options)
     gate(result, result.folded, options.keep_unconverged, run)
     return run
+
+
+#: The isometric solver's stops after which the shells' routes are worth naming.
+_ROUTES_AFTER = (STALLED, MAX_SECONDS, MAX_ITERATIONS)
+
+
+def _suggest_other_routes(result, options):
+    """Where the isometric sheet's own ladders stopped short, say which other routes may fold it: through
+    thinner and thinner shells (they fold the 3-crease annulus at equal angles, which the ladders do not;
+    README, "Its known limits"), or as a shell of a given thickness."""
+    if result.converged or result.stop_reason not in _ROUTES_AFTER or options.thin_limit \
+            or options.shell_thickness is not None:
+        return
+    result.message += ("; the isometric sheet may still fold through thinner and thinner shells (--thin-limit, "
+                       "slower: give --max-seconds 600), or as a shell (--shell-thickness T)")
 
 
 def fold_pattern_command(path, options):
