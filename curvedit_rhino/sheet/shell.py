@@ -395,14 +395,15 @@ def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_s
         left = max_seconds - (time.perf_counter() - t0)
         solve = solve_sheet(sheet, start=x, attempts=(), per_segment=per_segment, tol_strain=tol_strain,
                             max_seconds=max(left, 1.0), **options)
-        tries.append((time.perf_counter() - t0, solve))
+        tries.append((time.perf_counter() - t0, solve, x))
         return solve.converged
 
     x, rungs = thin_limit(sheet, max_seconds=max_seconds, per_segment=per_segment, perturbation=perturbation,
                           seed=seed, until=isometric)
     strain = float(np.abs(sheet.springs.strains(x)).max())
-    if not (tries and tries[-1][1].converged):
+    if not (tries and (tries[-1][1].converged or tries[-1][2] is x)):  # not tried from the last form yet
         isometric(x)
+    tries = [(ended, solve) for ended, solve, _ in tries]
     ended, solve = tries[-1]
     ladder_seconds = ended - float(solve.history[-1, 0]) if len(solve.history) else ended
     solve.iterations += sum(s.iterations for _, s in rungs) + sum(s.iterations for _, s in tries[:-1])
