@@ -155,6 +155,10 @@ class Conditions:
         return np.concatenate([self.edges[:, 0], self.edges[:, 1]] +
                               [self.panels.corners[:, k] for k in range(4)]).astype(np.int32)
 
+    def _slot_parts(self):
+        """The particles of the slots, list by list in slot order: lengths' first ends, second ends, cells' corners."""
+        return [self.edges[:, 0], self.edges[:, 1]] + [self.panels.corners[:, k] for k in range(4)]
+
     @property
     def slot_condition(self):
         """The condition of each slot, (slots,) int32 (made when asked)."""
@@ -197,34 +201,23 @@ class Conditions:
         contiguous rows, and J^T y is a sum over k. The band position of every
         product is found once here and kept (the pattern does not change).
         """
-        slot_vertex = self.slot_vertex
-        n_slots = len(slot_vertex)
+        n_slots = 2 * len(self.edges) + 4 * len(self.cells)
         columns = self.network.grid_shape[1]
-        slots = np.arange(n_slots, dtype=np.int32)
-        if self.slot_free is not None:
-            slots = slots[self.slot_free]
-        # The slots sorted by particle (stably), with each one's rank among its particle's slots.
-        sorted_runs = _sort_runs(slot_vertex, self.n_points) if self.slot_free is None else None
-        if sorted_runs is not None:
-            slots, counts, rank = sorted_runs
-            vertex = slot_vertex[slots]
-            local = rank[slots]
-            del rank
+        # Every particle's slot count, and (below) each slot's rank among its particle's slots, in slot order.
+        # Where the slots' particles come in runs of consecutive particles (a grid's), a slice a run: no
+        # array of all slots' particles, no sort and no gathers. Elsewhere, the slots sorted by particle.
+        runs = _slot_runs(self._slot_parts()) if self.slot_free is None else None
+        if runs is not None:
+            counts = np.zeros(self.n_points, dtype=np.intp)
+            for start, stop, first in runs:
+                counts[first:first + stop - start] += 1
         else:
-            order = np.argsort(slot_vertex[slots], kind="stable")
-            slots = slots[order]
-            vertex = slot_vertex[slots]
-            del order
-            counts = np.bincount(vertex, minlength=self.n_points)
-            local = np.arange(len(slots)) - (np.cumsum(counts) - counts)[vertex]
-        del slot_vertex, sorted_runs
+            slots, vertex, local, counts = self._sorted_slots()
         # One padded (k, particles) table per group; a group too small to pay
         # for its own products joins the next larger one (padded with a zero slot).
         sizes = np.bincount(counts)
         present = np.nonzero(sizes[1:])[0] + 1
         bounds = [k for k in present[:-1] if sizes[k] * k >= GROUP_MIN_SLOTS] + list(present[-1:])
-        # int32 throughout (np.append with a Python int would make it int64, and every table a cast copy).
-        condition_of = np.append(self.slot_condition, np.int32(self.count))
         self.groups = []
         # The slot gradients are written straight into the groups' tables, one flat (3, entries + 1)
         # buffer: slot_target[s] is slot s's column in it (a slot of a held particle, in no table: the
@@ -242,21 +235,36 @@ class Conditions:
             stride[members] = len(members)
             tables.append((members, high, offset))
             offset += high * len(members)
-        flat = base[vertex]
-        flat += local * stride[vertex]
-        del base, stride
         self.slot_target = np.empty(n_slots, dtype=np.int32 if n_slots < 2**31 // 4 else np.intp)
-        self.slot_target.fill(offset)
-        self.slot_target[slots] = flat
-        entries = np.full(offset, n_slots, dtype=np.intp)  # the slot at each table entry (n_slots: padding)
-        entries[flat] = slots
-        del flat
+        if runs is not None:
+            # A slot's column: its particle's entry in row 0, plus its rank times its table's row length; a
+            # run's ranks are how many slots of its particles the runs before it held.
+            seen = np.zeros(self.n_points, dtype=np.intp)
+            for start, stop, first in runs:
+                particles = slice(first, first + stop - start)
+                rank = seen[particles]
+                self.slot_target[start:stop] = base[particles] + rank * stride[particles]
+                rank += 1
+            del seen
+        else:
+            flat = base[vertex]
+            flat += local * stride[vertex]
+            self.slot_target.fill(offset)
+            self.slot_target[slots] = flat
+            del flat, slots, vertex, local
+        del base, stride, counts
+        # The condition at each table entry (padding: self.count), one scatter a slot list (int32
+        # throughout, as the hot loops read them); the tables are views of it. (A held slot writes the
+        # last entry, which no table reads.)
+        entry_condition = np.full(offset + 1, self.count, dtype=np.int32)
+        n_len, n_cell = len(self.edges), len(self.cells)
+        for k, row in enumerate([self.row_len] * 2 + [self.row_cell] * 4):
+            first = k * n_len if k < 2 else 2 * n_len + (k - 2) * n_cell
+            entry_condition[self.slot_target[first:first + len(row)]] = row
         for members, high, at in tables:
-            table = entries[at:at + high * len(members)].reshape(high, len(members))
-            # (int32: half the memory; the hot loops cast a cache-sized piece at a time.)
-            self.groups.append(_Group(members, np.take(condition_of, table), at))
-        del entries, tables
-        del slots, vertex, local, counts
+            self.groups.append(_Group(members, entry_condition[at:at + high * len(members)].reshape(high, len(members)),
+                                      at))
+        del tables
         self.gradient_columns = offset  # the last column of the buffer, ``offset``, takes the held slots' values
         # The bandwidth: the widest spread of the conditions that meet on one particle.
         band = 0
@@ -268,6 +276,28 @@ class Conditions:
                 band = max(band, int(spread.max()))
         self.band = band
         self._pair_targets()
+
+    def _sorted_slots(self):
+        """The free slots sorted by particle (stably), (slots, their particles, their ranks, counts per particle)."""
+        slot_vertex = self.slot_vertex
+        slots = np.arange(len(slot_vertex), dtype=np.int32)
+        if self.slot_free is not None:
+            slots = slots[self.slot_free]
+        free_vertex = slot_vertex[slots]
+        sorted_runs = _sort_runs(free_vertex, self.n_points)
+        if sorted_runs is not None:
+            order, counts, rank = sorted_runs
+            local = rank[order]
+        else:
+            order = np.argsort(free_vertex, kind="stable")
+            counts = np.bincount(free_vertex, minlength=self.n_points)
+            local = None
+        del free_vertex, sorted_runs
+        slots = slots[order]
+        vertex = slot_vertex[slots]
+        if local is None:
+            local = np.arange(len(slots)) - (np.cumsum(counts) - counts)[vertex]
+        return slots, vertex, local, counts
 
     def _pair_targets(self):
         """Where each product of two slots' gradients goes in the band, block by block (:meth:`normal_matrix`)."""
@@ -654,6 +684,37 @@ def _transpose_phases(out, g, plan, padded, negate):
             np.negative(products, out=products)
         for j in range(period):
             vertex_runs[j].scatter_columns(out, products[:, j::period], first)
+
+
+def _slot_runs(parts):
+    """The slots as runs of consecutive particles (:meth:`Conditions._layout`), or None.
+
+    Parameters
+    ----------
+    parts : list of (m_i,) int
+        The slots' particles, list by list, in slot order (:meth:`Conditions._slot_parts`).
+
+    Returns
+    -------
+    list of (start, stop, first) Python ints
+        Slots ``start:stop`` are of particles ``first, first + 1, ...``, in slot order (each run holds a
+        particle at most once). None where the runs are too short to pay (:data:`..index_runs.MIN_MEAN_RUN`,
+        as :func:`_sort_runs`).
+    """
+    total = sum(len(part) for part in parts)
+    if total == 0 or total >= 2**31 - 1:
+        return None
+    runs, at = [], 0
+    for part in parts:
+        if len(part):
+            starts = np.flatnonzero(np.diff(part) != 1) + 1
+            if (len(runs) + len(starts) + 1) * MIN_MEAN_RUN > total:
+                return None
+            starts = [0] + starts.tolist()
+            stops = starts[1:] + [len(part)]
+            runs += [(at + start, at + stop, first) for start, stop, first in zip(starts, stops, part[starts].tolist())]
+        at += len(part)
+    return runs
 
 
 def _sort_runs(values, n):
