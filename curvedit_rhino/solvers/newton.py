@@ -99,7 +99,7 @@ class Conditions:
         # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
         self.panels = PanelFlatness(network, self.cells)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
-        self._table_memory = None  # for the sums of a block of J J^T (_table_buffer)
+        self._block_memory = None  # for the products and sums of a block of J J^T (_block_buffers)
         self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._layout()
         self.cell_scale = self.panels.scale
@@ -357,11 +357,12 @@ class Conditions:
                 targets = _block_targets(relative, size, band, count)
                 chain = k + 1 < len(found) and found[k + 1][1]
                 runs = _block_runs(targets, size, product_rows) if chain else None
-                if runs is not None:
-                    targets = None
+                # (Summed by numpy.add.at, the places as intp: no cast copy at each assembly.)
+                targets = None if runs is not None else targets.astype(np.intp)
             if runs is not None and ((base + size - 1) // runs[0] + 1) * runs[0] > self.count * (band + 1):
-                # Its grid columns reach past the band (_add_by_columns would refuse it): by bincount.
-                self.blocks.append((_block_targets(relative, size, band, count), count, base, size, parts, None))
+                # Its grid columns reach past the band (_add_by_columns would refuse it): summed by places.
+                self.blocks.append((_block_targets(relative, size, band, count).astype(np.intp), count, base, size,
+                                    parts, None))
                 continue
             self.blocks.append((targets, count, base, size, parts, runs))
 
@@ -447,8 +448,9 @@ class Conditions:
         # values), and the gaps are zeroed: one pass over the band, not a
         # zero fill and then an addition of every stretch.
         filled = 0
-        # One products array for every block (each block's fits in cache; one allocation, not one a block).
-        workspace = np.empty(max((count for _, count, *_ in self.blocks), default=0))
+        # One products array for every block (each block's fits in cache), and memory for a block's sums:
+        # made once, kept (fresh arrays of a few megabytes were fresh pages to fault in at every assembly).
+        workspace, sum_memory = self._block_buffers()
         for targets, count, base, size, parts, runs in self.blocks:
             products = workspace[:count]
             at = 0
@@ -463,14 +465,18 @@ class Conditions:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
             if runs is not None:
-                _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer())
+                _add_by_columns(ab, products, base, size, runs, filled, sum_memory)
                 filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
                 continue
-            sums = np.bincount(targets, weights=products, minlength=size + 1)
+            # numpy.add.at adds the products one after the other from zero, as numpy.bincount does: the
+            # same sums, into kept memory (bincount makes a fresh array and an intp copy of the places).
+            sums = sum_memory[:size + 1]
+            sums.fill(0.0)
+            np.add.at(sums, targets, products)
             ab[base:seen] += sums[:seen - base]
             ab[seen:base + size] = sums[seen - base:size]
             filled = max(filled, base + size)
-        del workspace
+        del workspace, sum_memory
         ab[filled:] = 0.0
         ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         if mu != 0.0:  # the diagonal is a strided row of the band: a pass over all of its memory
@@ -510,13 +516,18 @@ class Conditions:
             np.add(np.asarray(add_to, dtype=float).T, out, out=out)
         return out.T
 
-    def _table_buffer(self):
-        """Memory for the sums of the largest block that :func:`_add_by_columns` forms (made once, kept)."""
-        if self._table_memory is None:
-            need = max((((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
-                        for _, _, base, size, _, runs in self.blocks if runs is not None), default=0)
-            self._table_memory = np.empty(need)
-        return self._table_memory
+    def _block_buffers(self):
+        """(products, sums): memory for the products of the largest block of J J^T and for its sums (made once, kept).
+
+        The sums: :func:`_add_by_columns`' table, or a block's stretch and one more entry (summed by places).
+        """
+        if self._block_memory is None:
+            products = max((count for _, count, *_ in self.blocks), default=0)
+            need = max([((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
+                        for _, _, base, size, _, runs in self.blocks if runs is not None]
+                       + [size + 1 for _, _, _, size, _, runs in self.blocks if runs is None], default=0)
+            self._block_memory = (np.empty(products), np.empty(need))
+        return self._block_memory
 
     def _phase_plan(self):
         """Per group, :func:`..index_runs.phased_runs` of its particles and conditions, or None (made once)."""
