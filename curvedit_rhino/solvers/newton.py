@@ -595,21 +595,25 @@ def _block_runs(targets, size, product_rows):
     -------
     list of (source, source_step, target, target_step, length), or None
     """
-    pieces = [np.arange(first + j, first + count, period) for first, count, period in product_rows
-              for j in range(period)]
+    # A row's products a phase at a time: a piece, first + j, first + j + period, ... of the products.
+    pieces = [(first + j, first + count, period) for first, count, period in product_rows for j in range(period)]
     rows = np.repeat(np.arange(len(product_rows)), [period for *_, period in product_rows])
-    lengths = np.array([len(piece) for piece in pieces])
-    order = np.concatenate(pieces)
-    piece_of = np.repeat(np.arange(len(pieces)), lengths)
-    real = targets[order] != size
-    order, piece_of = order[real], piece_of[real]
-    breaks = np.flatnonzero(np.diff(piece_of)) + 1
-    runs = paired_runs(order, targets[order], breaks, max_runs=len(targets) // MIN_MEAN_PHASE_RUN)
-    if runs is None:
-        return None
-    # Which row each run is of: its first pair's piece.
-    starts = np.cumsum([0] + [length for *_, length in runs[:-1]])
-    run_rows = rows[piece_of[starts]].tolist()
+    max_runs = len(targets) // MIN_MEAN_PHASE_RUN
+    found = _piece_runs(targets, size, pieces, max_runs)
+    if found is not None:
+        runs, run_pieces = found
+    else:
+        order = np.concatenate([np.arange(*piece) for piece in pieces])
+        piece_of = np.repeat(np.arange(len(pieces)), [len(range(*piece)) for piece in pieces])
+        real = targets[order] != size
+        order, piece_of = order[real], piece_of[real]
+        breaks = np.flatnonzero(np.diff(piece_of)) + 1
+        runs = paired_runs(order, targets[order], breaks, max_runs=max_runs)
+        if runs is None:
+            return None
+        # Which piece each run is of: its first pair's.
+        run_pieces = piece_of[np.cumsum([0] + [length for *_, length in runs[:-1]])]
+    run_rows = rows[run_pieces].tolist()
     by_row = {}
     for row, run in zip(run_rows, runs):
         by_row.setdefault(row, []).append(run)
@@ -624,6 +628,46 @@ def _block_runs(targets, size, product_rows):
             if len(np.unique(places)) != len(places):
                 return None
     return steps.pop(), runs
+
+
+def _piece_runs(targets, size, pieces, max_runs):
+    """:func:`_block_runs`' runs where every piece is one run (a grid's interior blocks), or None.
+
+    ``pieces``: (start, stop, step) of the products, a row's phase each. A piece is one run where none
+    of its products has a padding slot (place ``size``) and its places step evenly upwards: then the
+    runs of :func:`..index_runs.paired_runs` with a break at every piece are those pieces, each read
+    as a strided slice (no array of all products' places). None where a piece is not (paired_runs
+    looks into them), or where the pieces are more than a half of ``max_runs`` (its own count, near
+    the limit, is left to it).
+
+    Returns
+    -------
+    runs : list of (source, source_step, target, target_step, length)
+    run_pieces : list of int
+        The piece of each run.
+    """
+    if 2 * len(pieces) + 2 > max_runs:
+        return None
+    runs, run_pieces = [], []
+    for index, (start, stop, step) in enumerate(pieces):
+        places = targets[start:stop:step]
+        if len(places) == 0:
+            continue
+        if len(places) == 1:
+            if int(places[0]) == size:
+                return None
+            runs.append((start, 1, int(places[0]), 1, 1))
+        else:
+            first, second, last = int(places[0]), int(places[1]), int(places[-1])
+            place_step = second - first
+            # Evenly stepping upwards (no padding: ``size`` lies past every real place, above the last).
+            if place_step <= 0 or last != first + place_step * (len(places) - 1) or last >= size:
+                return None
+            if not np.array_equal(np.diff(places), np.full(len(places) - 1, place_step)):
+                return None
+            runs.append((start, step, first, place_step, len(places)))
+        run_pieces.append(index)
+    return runs, run_pieces
 
 
 def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
