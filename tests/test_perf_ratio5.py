@@ -12,7 +12,7 @@ against numpy.bincount, bit for bit.
 import numpy as np
 import pytest
 
-from curvedit_rhino.index_runs import MIN_MEAN_RUN
+from curvedit_rhino.index_runs import MIN_MEAN_RUN, IndexRuns
 from curvedit_rhino.solvers import newton
 from drawings import s_curves_fold
 
@@ -43,7 +43,7 @@ def held(network, seed=9):
 def test_slot_runs_stand_for_the_slots():
     parts = [np.arange(10, 300), np.concatenate([np.arange(500, 700), np.arange(0, 150)]), np.array([], dtype=int),
              np.arange(5, 400)]
-    runs = newton._slot_runs(parts)
+    runs = newton._slot_runs([IndexRuns(part) for part in parts])
     assert runs is not None
     rebuilt = np.empty(sum(len(p) for p in parts), dtype=np.int64)
     for start, stop, first in runs:
@@ -51,10 +51,10 @@ def test_slot_runs_stand_for_the_slots():
     assert np.array_equal(rebuilt, np.concatenate(parts))
     assert [stop for _, stop, _ in runs[:-1]] == [start for start, _, _ in runs[1:]]  # in slot order, no gap
     assert len(runs) == 4  # a run a part, the second part's two
-    # Runs too short to pay: none (the caller sorts the slots).
+    # A list whose runs are too short to pay: none (the caller sorts the slots).
     shuffled = np.random.default_rng(1).permutation(20 * MIN_MEAN_RUN)
-    assert newton._slot_runs([shuffled]) is None
-    assert newton._slot_runs([np.array([], dtype=int)]) is None
+    assert newton._slot_runs([IndexRuns(parts[0]), IndexRuns(shuffled)]) is None
+    assert newton._slot_runs([IndexRuns(np.array([], dtype=int))]) is None
 
 
 def test_condition_tables_by_runs_are_those_by_sorting(folded, monkeypatch):

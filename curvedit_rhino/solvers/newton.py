@@ -156,8 +156,11 @@ class Conditions:
                               [self.panels.corners[:, k] for k in range(4)]).astype(np.int32)
 
     def _slot_parts(self):
-        """The particles of the slots, list by list in slot order: lengths' first ends, second ends, cells' corners."""
-        return [self.edges[:, 0], self.edges[:, 1]] + [self.panels.corners[:, k] for k in range(4)]
+        """The particles of the slots, list by list in slot order (lengths' first ends, second ends, cells' corners).
+
+        As the terms' own :class:`..index_runs.IndexRuns` of them (their runs found once, for both).
+        """
+        return [self.lengths._first_runs, self.lengths._second_runs] + self.panels._corner_runs
 
     @property
     def slot_condition(self):
@@ -746,28 +749,26 @@ def _slot_runs(parts):
 
     Parameters
     ----------
-    parts : list of (m_i,) int
-        The slots' particles, list by list, in slot order (:meth:`Conditions._slot_parts`).
+    parts : list of :class:`..index_runs.IndexRuns`
+        The slots' particles, list by list, in slot order (:meth:`Conditions._slot_parts`): the terms'
+        own runs of their ends and corners.
 
     Returns
     -------
     list of (start, stop, first) Python ints
         Slots ``start:stop`` are of particles ``first, first + 1, ...``, in slot order (each run holds a
-        particle at most once). None where the runs are too short to pay (:data:`..index_runs.MIN_MEAN_RUN`,
-        as :func:`_sort_runs`).
+        particle at most once). None where a list has no runs (too short to pay, :data:`..index_runs.MIN_MEAN_RUN`)
+        or there are no slots.
     """
     total = sum(len(part) for part in parts)
-    if total == 0 or total >= 2**31 - 1:
+    if total == 0 or total >= 2**31 - 1 or any(part.runs is None for part in parts if len(part)):
         return None
     runs, at = [], 0
     for part in parts:
         if len(part):
-            starts = np.flatnonzero(np.diff(part) != 1) + 1
-            if (len(runs) + len(starts) + 1) * MIN_MEAN_RUN > total:
-                return None
-            starts = [0] + starts.tolist()
+            starts, firsts = part.runs.T.tolist()
             stops = starts[1:] + [len(part)]
-            runs += [(at + start, at + stop, first) for start, stop, first in zip(starts, stops, part[starts].tolist())]
+            runs += [(at + start, at + stop, first) for start, stop, first in zip(starts, stops, firsts)]
         at += len(part)
     return runs
 

@@ -37,9 +37,12 @@ class PanelFlatness:
         # Its angle is measured about the other diagonal, b-c (wings a, d).
         # (A piece of cells at a time: the angle's temporaries stay in cache; the same values.)
         self.swapped = np.empty(len(self.cells), dtype=bool)
+        self.scale = np.empty(len(self.cells))
         for part in pieces(len(self.cells)):
-            angle = dihedral_columns(a[:, part], d[:, part], b[:, part], c[:, part], gradient=False)[0]
+            corners = a[:, part], b[:, part], c[:, part], d[:, part]
+            angle = dihedral_columns(corners[0], corners[3], corners[1], corners[2], gradient=False)[0]
             np.greater(np.abs(angle, out=angle), 0.99 * np.pi, out=self.swapped[part])
+            self._scale_into(*corners, self.scale[part])
         any_swapped = bool(self.swapped.any())
         # Each cell's corners in the order its angle is measured about ((cells, 4): only where one is swapped).
         self.order = np.where(self.swapped[:, None], [1, 0, 3, 2], [0, 1, 2, 3]) if any_swapped else None
@@ -47,20 +50,23 @@ class PanelFlatness:
             self.corners = np.take_along_axis(self.cells, self.order, axis=1)
             self._corner_runs = [IndexRuns(self.corners[:, k]) for k in range(4)]
             a, b, c, d = (runs.take_columns(flat) for runs in self._corner_runs)
+            for part in pieces(len(self.cells)):
+                self._scale_into(a[:, part], b[:, part], c[:, part], d[:, part], self.scale[part])
         else:
             self.corners = self.cells
-        del flat
-        b -= a
-        c -= a
-        d -= a
-        diagonal = np.sqrt(dot_columns(d, d))
-        height_b = np.sqrt(dot_columns(*(cross_columns(b, d),) * 2)) / diagonal
-        height_c = np.sqrt(dot_columns(*(cross_columns(c, d),) * 2)) / diagonal
-        del a, b, c, d
-        self.scale = 2.0 / (1.0 / height_b + 1.0 / height_c)
+        del flat, a, b, c, d
         # Each corner's indices contiguous: numpy.take of rows from them is twice as fast as corners[:, k].
         # (A grid's cells list their corners in runs of consecutive particles: gathered as slices.)
         self._corner = [runs.index for runs in self._corner_runs]
+
+    @staticmethod
+    def _scale_into(a, b, c, d, out):
+        """The harmonic mean of the heights of b and c over the diagonal a-d, (cells,) into ``out``."""
+        b, c, d = b - a, c - a, d - a
+        diagonal = np.sqrt(dot_columns(d, d))
+        height_b = np.sqrt(dot_columns(*(cross_columns(b, d),) * 2)) / diagonal
+        height_c = np.sqrt(dot_columns(*(cross_columns(c, d),) * 2)) / diagonal
+        np.divide(2.0, 1.0 / height_b + 1.0 / height_c, out=out)
 
     def _points(self, x):
         return (np.take(x, index, axis=0) for index in self._corner)
