@@ -69,7 +69,12 @@ class Conditions:
         columns = network.grid_shape[1]
         keep = network.edges_kind != ANTIDIAGONAL
         kept = np.flatnonzero(keep)  # (a take by index: a third of the time of a boolean mask of (m, 2) rows)
-        edges, rest = np.take(network.edges_vertices, kept, axis=0), np.take(network.edges_restlength, kept)
+        if len(kept) and kept[-1] - kept[0] + 1 == len(kept):
+            # One stretch (a grid lists its springs kind by kind, the antidiagonals last): views, no copies.
+            edges = network.edges_vertices[kept[0]:kept[-1] + 1]
+            rest = network.edges_restlength[kept[0]:kept[-1] + 1]
+        else:
+            edges, rest = np.take(network.edges_vertices, kept, axis=0), np.take(network.edges_restlength, kept)
         del kept
         self.cells = network.flat_panels
         if fixed is not None and np.any(fixed):
@@ -105,14 +110,18 @@ class Conditions:
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
-        self.length_scale[self.row_len] = self.rest
-        self.length_scale[self.row_cell] = self.cell_scale
+        # row_len and row_cell as AffineRuns (here and in residual): on a grid, evenly spaced runs of rows.
+        self._row_runs = (AffineRuns(self.row_len), AffineRuns(self.row_cell))
+        for runs, rows, values in zip(self._row_runs, (self.row_len, self.row_cell), (self.rest, self.cell_scale)):
+            if runs.runs is not None:
+                runs.scatter_columns(self.length_scale[None, :], values[None, :], 0)
+            else:
+                self.length_scale[rows] = values
         self.hold = hold
         self.fixed = fixed if fixed is not None and np.any(fixed) else None
         self._scratch_buffer = None  # one (conditions + 1,) array for merit and transpose_times, made once
         self._in_groups = None
         self._target_runs = None  # slot_target as AffineRuns (gradients), made at the first call
-        self._row_runs = None  # row_len and row_cell as AffineRuns (residual), made at the first call
         #: The last projection's band and gradient memory, for the next one's (see :func:`project`).
         self.spare_band = self.spare_gradients = None
         if hold is not None:
@@ -128,8 +137,6 @@ class Conditions:
         # own order into a scratch array, then gathered into the band's order at once (a gather costs
         # half a scatter). The same values either way.
         n_len = len(self.row_len)
-        if self._row_runs is None:
-            self._row_runs = (AffineRuns(self.row_len), AffineRuns(self.row_cell))
         length_runs, cell_runs = self._row_runs
         if length_runs.runs is not None and cell_runs.runs is not None:
             # The grid's: each piece written straight to its rows as strided slices (no scratch, no gather).
