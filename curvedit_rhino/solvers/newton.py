@@ -66,7 +66,7 @@ class Conditions:
 
     def __init__(self, network, fixed=None, hold=None):
         self.network = network
-        columns = network.grid_shape[1]
+        self._columns_table = None  # every particle's grid column (_column_of), made at its first use
         keep = network.edges_kind != ANTIDIAGONAL
         kept = np.flatnonzero(keep)  # (a take by index: a third of the time of a boolean mask of (m, 2) rows)
         if len(kept) and kept[-1] - kept[0] + 1 == len(kept):
@@ -88,8 +88,9 @@ class Conditions:
         self.count = n_len + n_cell
 
         # Order conditions by the lowest grid column they touch: J J^T banded.
-        edge_col = np.minimum(self.edges[:, 0] % columns, self.edges[:, 1] % columns)
-        cell_col = self.cells[:, 0] % columns
+        column_of = self._column_of()
+        edge_col = np.minimum(column_of(self.edges[:, 0]), column_of(self.edges[:, 1]))
+        cell_col = column_of(self.cells[:, 0])
         order = np.argsort(np.concatenate([edge_col, cell_col]), kind="stable")
         position = np.empty(self.count, dtype=np.int32 if self.count < 2**31 - 1 else np.int64)
         position[order] = np.arange(self.count)
@@ -162,6 +163,20 @@ class Conditions:
         return np.concatenate([self.edges[:, 0], self.edges[:, 1]] +
                               [self.panels.corners[:, k] for k in range(4)]).astype(np.int32)
 
+    def _column_of(self):
+        """A function: the grid column of particles (k,) int, ``particles % columns`` (the same values).
+
+        Particles are numbered row by row: on a whole grid, a table of every particle's column (made
+        once) read by index; integer division at every call cost more (some 10 ms at 100,000 divisions).
+        """
+        rows, columns = self.network.grid_shape
+        if rows * columns != len(self.network.vertices_xyz):
+            return lambda particles: particles % columns
+        if self._columns_table is None:
+            self._columns_table = np.tile(np.arange(columns), rows)
+        table = self._columns_table
+        return lambda particles: np.take(table, particles)
+
     def _slot_parts(self):
         """The particles of the slots, list by list in slot order (lengths' first ends, second ends, cells' corners).
 
@@ -212,7 +227,6 @@ class Conditions:
         product is found once here and kept (the pattern does not change).
         """
         n_slots = 2 * len(self.edges) + 4 * len(self.cells)
-        columns = self.network.grid_shape[1]
         # Every particle's slot count, and (below) each slot's rank among its particle's slots, in slot order.
         # Where the slots' particles come in runs of consecutive particles (a grid's), a slice a run: no
         # array of all slots' particles, no sort and no gathers. Elsewhere, the slots sorted by particle.
@@ -239,7 +253,7 @@ class Conditions:
         for high in bounds:
             # Particles with low < slots <= high: a table of high rows.
             members = np.nonzero((counts > low) & (counts <= high))[0]
-            members = members[np.argsort(members % columns, kind="stable")]  # by grid column: see the blocks
+            members = members[np.argsort(self._column_of()(members), kind="stable")]  # by grid column: see the blocks
             low = high
             base[members] = offset + np.arange(len(members))
             stride[members] = len(members)
@@ -318,7 +332,7 @@ class Conditions:
         # into its own stretch of the band: a small bincount, in cache, and
         # no array of all products at once. Its indices are kept relative to
         # the stretch (int32), those of padding slots one past its end.
-        group_columns = [group.vertices % columns for group in self.groups]
+        group_columns = [self._column_of()(group.vertices) for group in self.groups]
         bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
         cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
         self.blocks = []
