@@ -329,9 +329,9 @@ class Conditions:
         # Index into the band stored column by column (Fortran order, as LAPACK
         # takes it without a copy): column col, row band + row - col. The
         # products are summed a block of grid columns at a time, each block
-        # into its own stretch of the band: a small bincount, in cache, and
-        # no array of all products at once. Its indices are kept relative to
-        # the stretch (int32), those of padding slots one past its end.
+        # into its own stretch of the band: small sums, in cache, and no
+        # array of all products at once. Its indices are kept relative to
+        # the stretch, those of padding slots one past its end.
         group_columns = [self._column_of()(group.vertices) for group in self.groups]
         bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
         cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
@@ -372,7 +372,7 @@ class Conditions:
             repeat = (before is not None and before[1] == product_rows and before[2] == size
                       and all(np.array_equal(a, b) for a, b in zip(before[0], relative)))
             found.append(((relative, product_rows, size, base, parts, at), repeat))
-        # The places of a block's products are made for the blocks that sum by bincount (a grid's ends); the
+        # The places of a block's products are made for the blocks summed by places (a grid's ends); the
         # runs of a chain of repeating blocks are found once, from its first block's places (kept only where
         # no runs serve).
         targets = runs = None
@@ -613,7 +613,7 @@ def _block_runs(targets, size, product_rows):
     products are taken a phase at a time as runs of evenly stepping pairs
     (:func:`..index_runs.paired_runs`). None where two runs of a row might meet (checked through
     their ranges and steps), or where the runs are on average shorter than :data:`MIN_MEAN_PHASE_RUN`
-    (the block is summed by bincount).
+    (the block is summed by its places, in the bincount's order).
 
     Returns
     -------
@@ -704,7 +704,7 @@ def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
     grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
     sums are never -0.0, so a zero added changes nothing). The block's grid columns lie in the band
     (:meth:`Conditions._pair_targets` gives runs to no other). ``table_buffer``: memory for the table
-    (made once, :meth:`Conditions._table_buffer`).
+    (made once, :meth:`Conditions._block_buffers`).
     """
     period, block_runs = runs
     first_column, end_column = base // period, (base + size - 1) // period + 1
