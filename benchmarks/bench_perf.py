@@ -536,6 +536,7 @@ PROFILE_STAGES = [
     ("curvedit_rhino.solvers.newton", "Conditions", "normal_matrix", "J J^T assembly"),
     ("curvedit_rhino.solvers.newton", "_BandedCholesky", "__init__", "banded factor"),
     ("curvedit_rhino.solvers.newton", "_BandedCholesky", "solve", "banded solves (step and corrections)"),
+    ("curvedit_rhino.solvers.newton", "_BandedCholesky", "solve_into", "banded solves (step and corrections)"),
     ("curvedit_rhino.solvers.newton", "Conditions", "transpose_times", "J^T y"),
     ("curvedit_rhino.solvers.monitor", "Monitor", "check", "monitor checks (strain, detail)"),
     ("curvedit_rhino.solvers.newton", None, "align_rigidly", "rigid placement"),
@@ -591,7 +592,8 @@ def profile_free_solve(divisions, repeats=3):
         for owner, name, inner in originals:
             setattr(owner, name, inner)
     run, solved = best
-    rows = [(label, *run.get(label, (0, 0.0))) for *_, label in PROFILE_STAGES]
+    labels = list(dict.fromkeys(label for *_, label in PROFILE_STAGES))  # (a stage may be two functions)
+    rows = [(label, *run.get(label, (0, 0.0))) for label in labels]
     rest = solved.seconds - sum(seconds for _, _, seconds in rows)
     rows.append(("the solver's own arithmetic (steps, norms, merits) and the rest", "", rest))
     return rows, solved.iterations, solved.seconds

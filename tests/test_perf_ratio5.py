@@ -165,3 +165,27 @@ def test_blocks_summed_by_places_are_the_bincount(folded, monkeypatch):
     memory = conditions._block_buffers()
     assert np.array_equal(conditions.normal_matrix(G, 0.0), band)
     assert conditions._block_buffers() is memory
+
+
+def test_step_solved_in_place_is_the_step_through_cho_solve_banded(folded):
+    import scipy.linalg
+
+    result, x = folded
+    conditions = newton.Conditions(result.network)
+    x = np.asfortranarray(x)
+    G = conditions.gradients(x)
+    r = conditions.residual(x)
+    normal = newton.NormalEquations(conditions, G, 0.0)
+    assert normal.solver.factor is not None  # (scipy.linalg is loaded here: the banded factor, at any size)
+    y = scipy.linalg.cho_solve_banded((normal.solver.factor, False), r, check_finite=False)
+    expected = conditions.transpose_times(G, y, negate=True, add_to=x).copy()
+    into = conditions.solution_memory()
+    solved = normal.solver.solve_into(r, into)
+    assert solved is into and np.array_equal(solved, y)
+    assert np.array_equal(normal.moved(x, r), expected)
+    # The dense factor (a small system, scipy.linalg not yet loaded) writes into the memory too.
+    dense = newton._BandedCholesky.__new__(newton._BandedCholesky)
+    dense.factor, dense.inverse_lower = None, np.linalg.inv(np.linalg.cholesky(np.diag([4.0, 9.0, 16.0])))
+    out = np.empty(3)
+    assert dense.solve_into(np.array([4.0, 9.0, 16.0]), out) is out
+    assert np.allclose(out, [1.0, 1.0, 1.0])

@@ -196,6 +196,11 @@ class Conditions:
             self._scratch_buffer = np.empty(size_needed)
         return self._scratch_buffer[:size]
 
+    def solution_memory(self):
+        """Where a solve for :meth:`transpose_times` may write its solution: (conditions,) float, its own
+        scratch's first entries (then read in place; valid until the next merit or product)."""
+        return self._scratch(self.count + 1)[:self.count]
+
     def merit(self, r):
         """The largest dimensionless residual, ``max |r / length_scale|`` (a float), in a buffer made once."""
         scaled = np.divide(r, self.length_scale, out=self._scratch(len(r)))
@@ -519,7 +524,8 @@ class Conditions:
         read-modify-writes cost half as much again as the whole product.)
         """
         padded = self._scratch(self.count + 1)
-        padded[:self.count] = y[:self.count]
+        if y.ctypes.data != padded.ctypes.data or y.strides != padded.strides:  # (solution_memory's: in place)
+            padded[:self.count] = y[:self.count]
         padded[self.count] = 0.0  # padding slots read a zero
         if self._in_groups is None:
             self._in_groups = sum(len(group.vertices) for group in self.groups)
@@ -911,7 +917,8 @@ class NormalEquations:
         """``x + step(r)``, as (n, 3): without held rows, ``x`` added into the step's own memory (one array less)."""
         if self.H:
             return x + self.step(r)
-        y = self.solver.solve(r)
+        # Solved straight into the memory J^T y gathers from (one copy of r, none of the solution).
+        y = self.solver.solve_into(r, self.conditions.solution_memory())
         return self.conditions.transpose_times(self.G, y, negate=True, add_to=x)
 
     def step(self, r):
@@ -977,13 +984,37 @@ class _BandedCholesky:
     def solve(self, b):
         """(J J^T + mu I)^-1 b for b of shape (count,) or (count, k)."""
         if self.factor is None:
-            # einsum, not matmul: no BLAS call (and no thread pool) for a small system.
-            if b.ndim == 1:
-                return np.einsum("ji,j->i", self.inverse_lower, np.einsum("ij,j->i", self.inverse_lower, b))
-            return np.einsum("ji,jk->ik", self.inverse_lower, np.einsum("ij,jk->ik", self.inverse_lower, b))
+            return self._dense_solve(b)
         import scipy.linalg
 
         return scipy.linalg.cho_solve_banded((self.factor, False), b, check_finite=False)
+
+    def solve_into(self, b, out):
+        """:meth:`solve` of b (count,), written into ``out`` (count,) float, contiguous; returns ``out``.
+
+        The banded factor's: LAPACK's banded solve (dpbtrs, as ``cho_solve_banded`` calls it) in
+        ``out`` itself, b copied there first (no fresh array for the solution).
+        """
+        if self.factor is None:
+            out[:] = self._dense_solve(b)
+            return out
+        from scipy.linalg import lapack
+
+        out[:] = b
+        solved, info = lapack.dpbtrs(self.factor, out, lower=0, overwrite_b=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"banded solve: dpbtrs info {info}")
+        if solved.ctypes.data != out.ctypes.data:  # (not solved in place: its copy)
+            out[:] = solved
+        return out
+
+
+    def _dense_solve(self, b):
+        """The dense factor's solve, b (count,) or (count, k)."""
+        # einsum, not matmul: no BLAS call (and no thread pool) for a small system.
+        if b.ndim == 1:
+            return np.einsum("ji,j->i", self.inverse_lower, np.einsum("ij,j->i", self.inverse_lower, b))
+        return np.einsum("ji,jk->ik", self.inverse_lower, np.einsum("ij,jk->ik", self.inverse_lower, b))
 
 
 def _lower_inverse(lower, leaf=48):
