@@ -189,3 +189,15 @@ def test_step_solved_in_place_is_the_step_through_cho_solve_banded(folded):
     out = np.empty(3)
     assert dense.solve_into(np.array([4.0, 9.0, 16.0]), out) is out
     assert np.allclose(out, [1.0, 1.0, 1.0])
+
+
+def test_merit_is_the_largest_magnitude(folded):
+    result, x = folded
+    conditions = newton.Conditions(result.network)
+    r = conditions.residual(np.asfortranarray(x))
+    assert conditions.merit(r) == float(np.abs(r / conditions.length_scale).max())
+    assert conditions.merit(-r) == conditions.merit(r)
+    r[7] = np.nan
+    assert np.isnan(conditions.merit(r))
+    r[7] = -np.inf
+    assert conditions.merit(r) == np.inf

@@ -204,7 +204,9 @@ class Conditions:
     def merit(self, r):
         """The largest dimensionless residual, ``max |r / length_scale|`` (a float), in a buffer made once."""
         scaled = np.divide(r, self.length_scale, out=self._scratch(len(r)))
-        return float(np.abs(scaled, out=scaled).max())
+        # The largest magnitude from the largest and least values: no pass writing the magnitudes (abs is
+        # exact: the same value; a NaN reaches both, and max(nan, x) is nan).
+        return max(float(scaled.max()), -float(scaled.min()))
 
     def hold_gradients(self, x):
         """The held rows of J, one (n, 3) field per fold (zero on fixed particles)."""
