@@ -66,10 +66,15 @@ class Conditions:
 
     def __init__(self, network, fixed=None, hold=None):
         self.network = network
-        columns = network.grid_shape[1]
+        self._columns_table = None  # every particle's grid column (_column_of), made at its first use
         keep = network.edges_kind != ANTIDIAGONAL
         kept = np.flatnonzero(keep)  # (a take by index: a third of the time of a boolean mask of (m, 2) rows)
-        edges, rest = np.take(network.edges_vertices, kept, axis=0), np.take(network.edges_restlength, kept)
+        if len(kept) and kept[-1] - kept[0] + 1 == len(kept):
+            # One stretch (a grid lists its springs kind by kind, the antidiagonals last): views, no copies.
+            edges = network.edges_vertices[kept[0]:kept[-1] + 1]
+            rest = network.edges_restlength[kept[0]:kept[-1] + 1]
+        else:
+            edges, rest = np.take(network.edges_vertices, kept, axis=0), np.take(network.edges_restlength, kept)
         del kept
         self.cells = network.flat_panels
         if fixed is not None and np.any(fixed):
@@ -83,8 +88,9 @@ class Conditions:
         self.count = n_len + n_cell
 
         # Order conditions by the lowest grid column they touch: J J^T banded.
-        edge_col = np.minimum(self.edges[:, 0] % columns, self.edges[:, 1] % columns)
-        cell_col = self.cells[:, 0] % columns
+        column_of = self._column_of()
+        edge_col = np.minimum(column_of(self.edges[:, 0]), column_of(self.edges[:, 1]))
+        cell_col = column_of(self.cells[:, 0])
         order = np.argsort(np.concatenate([edge_col, cell_col]), kind="stable")
         position = np.empty(self.count, dtype=np.int32 if self.count < 2**31 - 1 else np.int64)
         position[order] = np.arange(self.count)
@@ -99,20 +105,24 @@ class Conditions:
         # A cell's slots follow its corners in the order its flatness term measures them (a, b, c, d).
         self.panels = PanelFlatness(network, self.cells)
         self.slot_free = None if fixed is None or not np.any(fixed) else ~fixed[self.slot_vertex]
-        self._table_memory = None  # for the sums of a block of J J^T (_table_buffer)
+        self._block_memory = None  # for the products and sums of a block of J J^T (_block_buffers)
         self._transpose_plan = None  # per group: phased_runs of its particles and conditions (transpose_times)
         self._layout()
         self.cell_scale = self.panels.scale
         # Lengths that make each residual dimensionless (a strain), for the merit.
         self.length_scale = np.empty(self.count)
-        self.length_scale[self.row_len] = self.rest
-        self.length_scale[self.row_cell] = self.cell_scale
+        # row_len and row_cell as AffineRuns (here and in residual): on a grid, evenly spaced runs of rows.
+        self._row_runs = (AffineRuns(self.row_len), AffineRuns(self.row_cell))
+        for runs, rows, values in zip(self._row_runs, (self.row_len, self.row_cell), (self.rest, self.cell_scale)):
+            if runs.runs is not None:
+                runs.scatter_columns(self.length_scale[None, :], values[None, :], 0)
+            else:
+                self.length_scale[rows] = values
         self.hold = hold
         self.fixed = fixed if fixed is not None and np.any(fixed) else None
         self._scratch_buffer = None  # one (conditions + 1,) array for merit and transpose_times, made once
         self._in_groups = None
         self._target_runs = None  # slot_target as AffineRuns (gradients), made at the first call
-        self._row_runs = None  # row_len and row_cell as AffineRuns (residual), made at the first call
         #: The last projection's band and gradient memory, for the next one's (see :func:`project`).
         self.spare_band = self.spare_gradients = None
         if hold is not None:
@@ -128,8 +138,6 @@ class Conditions:
         # own order into a scratch array, then gathered into the band's order at once (a gather costs
         # half a scatter). The same values either way.
         n_len = len(self.row_len)
-        if self._row_runs is None:
-            self._row_runs = (AffineRuns(self.row_len), AffineRuns(self.row_cell))
         length_runs, cell_runs = self._row_runs
         if length_runs.runs is not None and cell_runs.runs is not None:
             # The grid's: each piece written straight to its rows as strided slices (no scratch, no gather).
@@ -155,6 +163,27 @@ class Conditions:
         return np.concatenate([self.edges[:, 0], self.edges[:, 1]] +
                               [self.panels.corners[:, k] for k in range(4)]).astype(np.int32)
 
+    def _column_of(self):
+        """A function: the grid column of particles (k,) int, ``particles % columns`` (the same values).
+
+        Particles are numbered row by row: on a whole grid, a table of every particle's column (made
+        once) read by index; integer division at every call cost more (some 10 ms at 100,000 divisions).
+        """
+        rows, columns = self.network.grid_shape
+        if rows * columns != len(self.network.vertices_xyz):
+            return lambda particles: particles % columns
+        if self._columns_table is None:
+            self._columns_table = np.tile(np.arange(columns), rows)
+        table = self._columns_table
+        return lambda particles: np.take(table, particles)
+
+    def _slot_parts(self):
+        """The particles of the slots, list by list in slot order (lengths' first ends, second ends, cells' corners).
+
+        As the terms' own :class:`..index_runs.IndexRuns` of them (their runs found once, for both).
+        """
+        return [self.lengths._first_runs, self.lengths._second_runs] + self.panels._corner_runs
+
     @property
     def slot_condition(self):
         """The condition of each slot, (slots,) int32 (made when asked)."""
@@ -167,10 +196,17 @@ class Conditions:
             self._scratch_buffer = np.empty(size_needed)
         return self._scratch_buffer[:size]
 
+    def solution_memory(self):
+        """Where a solve for :meth:`transpose_times` may write its solution: (conditions,) float, its own
+        scratch's first entries (then read in place; valid until the next merit or product)."""
+        return self._scratch(self.count + 1)[:self.count]
+
     def merit(self, r):
         """The largest dimensionless residual, ``max |r / length_scale|`` (a float), in a buffer made once."""
         scaled = np.divide(r, self.length_scale, out=self._scratch(len(r)))
-        return float(np.abs(scaled, out=scaled).max())
+        # The largest magnitude from the largest and least values: no pass writing the magnitudes (abs is
+        # exact: the same value; a NaN reaches both, and max(nan, x) is nan).
+        return max(float(scaled.max()), -float(scaled.min()))
 
     def hold_gradients(self, x):
         """The held rows of J, one (n, 3) field per fold (zero on fixed particles)."""
@@ -197,34 +233,22 @@ class Conditions:
         contiguous rows, and J^T y is a sum over k. The band position of every
         product is found once here and kept (the pattern does not change).
         """
-        slot_vertex = self.slot_vertex
-        n_slots = len(slot_vertex)
-        columns = self.network.grid_shape[1]
-        slots = np.arange(n_slots, dtype=np.int32)
-        if self.slot_free is not None:
-            slots = slots[self.slot_free]
-        # The slots sorted by particle (stably), with each one's rank among its particle's slots.
-        sorted_runs = _sort_runs(slot_vertex, self.n_points) if self.slot_free is None else None
-        if sorted_runs is not None:
-            slots, counts, rank = sorted_runs
-            vertex = slot_vertex[slots]
-            local = rank[slots]
-            del rank
+        n_slots = 2 * len(self.edges) + 4 * len(self.cells)
+        # Every particle's slot count, and (below) each slot's rank among its particle's slots, in slot order.
+        # Where the slots' particles come in runs of consecutive particles (a grid's), a slice a run: no
+        # array of all slots' particles, no sort and no gathers. Elsewhere, the slots sorted by particle.
+        runs = _slot_runs(self._slot_parts()) if self.slot_free is None else None
+        if runs is not None:
+            counts = np.zeros(self.n_points, dtype=np.intp)
+            for start, stop, first in runs:
+                counts[first:first + stop - start] += 1
         else:
-            order = np.argsort(slot_vertex[slots], kind="stable")
-            slots = slots[order]
-            vertex = slot_vertex[slots]
-            del order
-            counts = np.bincount(vertex, minlength=self.n_points)
-            local = np.arange(len(slots)) - (np.cumsum(counts) - counts)[vertex]
-        del slot_vertex, sorted_runs
+            slots, vertex, local, counts = self._sorted_slots()
         # One padded (k, particles) table per group; a group too small to pay
         # for its own products joins the next larger one (padded with a zero slot).
         sizes = np.bincount(counts)
         present = np.nonzero(sizes[1:])[0] + 1
         bounds = [k for k in present[:-1] if sizes[k] * k >= GROUP_MIN_SLOTS] + list(present[-1:])
-        # int32 throughout (np.append with a Python int would make it int64, and every table a cast copy).
-        condition_of = np.append(self.slot_condition, np.int32(self.count))
         self.groups = []
         # The slot gradients are written straight into the groups' tables, one flat (3, entries + 1)
         # buffer: slot_target[s] is slot s's column in it (a slot of a held particle, in no table: the
@@ -236,27 +260,42 @@ class Conditions:
         for high in bounds:
             # Particles with low < slots <= high: a table of high rows.
             members = np.nonzero((counts > low) & (counts <= high))[0]
-            members = members[np.argsort(members % columns, kind="stable")]  # by grid column: see the blocks
+            members = members[np.argsort(self._column_of()(members), kind="stable")]  # by grid column: see the blocks
             low = high
             base[members] = offset + np.arange(len(members))
             stride[members] = len(members)
             tables.append((members, high, offset))
             offset += high * len(members)
-        flat = base[vertex]
-        flat += local * stride[vertex]
-        del base, stride
         self.slot_target = np.empty(n_slots, dtype=np.int32 if n_slots < 2**31 // 4 else np.intp)
-        self.slot_target.fill(offset)
-        self.slot_target[slots] = flat
-        entries = np.full(offset, n_slots, dtype=np.intp)  # the slot at each table entry (n_slots: padding)
-        entries[flat] = slots
-        del flat
+        if runs is not None:
+            # A slot's column: its particle's entry in row 0, plus its rank times its table's row length; a
+            # run's ranks are how many slots of its particles the runs before it held.
+            seen = np.zeros(self.n_points, dtype=np.intp)
+            for start, stop, first in runs:
+                particles = slice(first, first + stop - start)
+                rank = seen[particles]
+                self.slot_target[start:stop] = base[particles] + rank * stride[particles]
+                rank += 1
+            del seen
+        else:
+            flat = base[vertex]
+            flat += local * stride[vertex]
+            self.slot_target.fill(offset)
+            self.slot_target[slots] = flat
+            del flat, slots, vertex, local
+        del base, stride, counts
+        # The condition at each table entry (padding: self.count), one scatter a slot list (int32
+        # throughout, as the hot loops read them); the tables are views of it. (A held slot writes the
+        # last entry, which no table reads.)
+        entry_condition = np.full(offset + 1, self.count, dtype=np.int32)
+        n_len, n_cell = len(self.edges), len(self.cells)
+        for k, row in enumerate([self.row_len] * 2 + [self.row_cell] * 4):
+            first = k * n_len if k < 2 else 2 * n_len + (k - 2) * n_cell
+            entry_condition[self.slot_target[first:first + len(row)]] = row
         for members, high, at in tables:
-            table = entries[at:at + high * len(members)].reshape(high, len(members))
-            # (int32: half the memory; the hot loops cast a cache-sized piece at a time.)
-            self.groups.append(_Group(members, np.take(condition_of, table), at))
-        del entries, tables
-        del slots, vertex, local, counts
+            self.groups.append(_Group(members, entry_condition[at:at + high * len(members)].reshape(high, len(members)),
+                                      at))
+        del tables
         self.gradient_columns = offset  # the last column of the buffer, ``offset``, takes the held slots' values
         # The bandwidth: the widest spread of the conditions that meet on one particle.
         band = 0
@@ -269,16 +308,38 @@ class Conditions:
         self.band = band
         self._pair_targets()
 
+    def _sorted_slots(self):
+        """The free slots sorted by particle (stably), (slots, their particles, their ranks, counts per particle)."""
+        slot_vertex = self.slot_vertex
+        slots = np.arange(len(slot_vertex), dtype=np.int32)
+        if self.slot_free is not None:
+            slots = slots[self.slot_free]
+        free_vertex = slot_vertex[slots]
+        sorted_runs = _sort_runs(free_vertex, self.n_points)
+        if sorted_runs is not None:
+            order, counts, rank = sorted_runs
+            local = rank[order]
+        else:
+            order = np.argsort(free_vertex, kind="stable")
+            counts = np.bincount(free_vertex, minlength=self.n_points)
+            local = None
+        del free_vertex, sorted_runs
+        slots = slots[order]
+        vertex = slot_vertex[slots]
+        if local is None:
+            local = np.arange(len(slots)) - (np.cumsum(counts) - counts)[vertex]
+        return slots, vertex, local, counts
+
     def _pair_targets(self):
         """Where each product of two slots' gradients goes in the band, block by block (:meth:`normal_matrix`)."""
         columns, band = self.network.grid_shape[1], self.band
         # Index into the band stored column by column (Fortran order, as LAPACK
         # takes it without a copy): column col, row band + row - col. The
         # products are summed a block of grid columns at a time, each block
-        # into its own stretch of the band: a small bincount, in cache, and
-        # no array of all products at once. Its indices are kept relative to
-        # the stretch (int32), those of padding slots one past its end.
-        group_columns = [group.vertices % columns for group in self.groups]
+        # into its own stretch of the band: small sums, in cache, and no
+        # array of all products at once. Its indices are kept relative to
+        # the stretch, those of padding slots one past its end.
+        group_columns = [self._column_of()(group.vertices) for group in self.groups]
         bounds = np.arange(0, columns + BLOCK_COLUMNS, BLOCK_COLUMNS)
         cuts = [np.searchsorted(cols, bounds) for cols in group_columns]
         self.blocks = []
@@ -318,7 +379,7 @@ class Conditions:
             repeat = (before is not None and before[1] == product_rows and before[2] == size
                       and all(np.array_equal(a, b) for a, b in zip(before[0], relative)))
             found.append(((relative, product_rows, size, base, parts, at), repeat))
-        # The places of a block's products are made for the blocks that sum by bincount (a grid's ends); the
+        # The places of a block's products are made for the blocks summed by places (a grid's ends); the
         # runs of a chain of repeating blocks are found once, from its first block's places (kept only where
         # no runs serve).
         targets = runs = None
@@ -327,11 +388,12 @@ class Conditions:
                 targets = _block_targets(relative, size, band, count)
                 chain = k + 1 < len(found) and found[k + 1][1]
                 runs = _block_runs(targets, size, product_rows) if chain else None
-                if runs is not None:
-                    targets = None
+                # (Summed by numpy.add.at, the places as intp: no cast copy at each assembly.)
+                targets = None if runs is not None else targets.astype(np.intp)
             if runs is not None and ((base + size - 1) // runs[0] + 1) * runs[0] > self.count * (band + 1):
-                # Its grid columns reach past the band (_add_by_columns would refuse it): by bincount.
-                self.blocks.append((_block_targets(relative, size, band, count), count, base, size, parts, None))
+                # Its grid columns reach past the band (_add_by_columns would refuse it): summed by places.
+                self.blocks.append((_block_targets(relative, size, band, count).astype(np.intp), count, base, size,
+                                    parts, None))
                 continue
             self.blocks.append((targets, count, base, size, parts, runs))
 
@@ -417,8 +479,9 @@ class Conditions:
         # values), and the gaps are zeroed: one pass over the band, not a
         # zero fill and then an addition of every stretch.
         filled = 0
-        # One products array for every block (each block's fits in cache; one allocation, not one a block).
-        workspace = np.empty(max((count for _, count, *_ in self.blocks), default=0))
+        # One products array for every block (each block's fits in cache), and memory for a block's sums:
+        # made once, kept (fresh arrays of a few megabytes were fresh pages to fault in at every assembly).
+        workspace, sum_memory = self._block_buffers()
         for targets, count, base, size, parts, runs in self.blocks:
             products = workspace[:count]
             at = 0
@@ -433,14 +496,18 @@ class Conditions:
                 ab[filled:base] = 0.0
             seen = min(max(filled, base), base + size)  # ab[base:seen] holds values already
             if runs is not None:
-                _add_by_columns(ab, products, base, size, runs, filled, self._table_buffer())
+                _add_by_columns(ab, products, base, size, runs, filled, sum_memory)
                 filled = max(filled, (base + size - 1) // runs[0] * runs[0] + runs[0])
                 continue
-            sums = np.bincount(targets, weights=products, minlength=size + 1)
+            # numpy.add.at adds the products one after the other from zero, as numpy.bincount does: the
+            # same sums, into kept memory (bincount makes a fresh array and an intp copy of the places).
+            sums = sum_memory[:size + 1]
+            sums.fill(0.0)
+            np.add.at(sums, targets, products)
             ab[base:seen] += sums[:seen - base]
             ab[seen:base + size] = sums[seen - base:size]
             filled = max(filled, base + size)
-        del workspace
+        del workspace, sum_memory
         ab[filled:] = 0.0
         ab = ab.reshape(self.count, self.band + 1).T  # Fortran-ordered (band + 1, count)
         if mu != 0.0:  # the diagonal is a strided row of the band: a pass over all of its memory
@@ -459,7 +526,8 @@ class Conditions:
         read-modify-writes cost half as much again as the whole product.)
         """
         padded = self._scratch(self.count + 1)
-        padded[:self.count] = y[:self.count]
+        if y.ctypes.data != padded.ctypes.data or y.strides != padded.strides:  # (solution_memory's: in place)
+            padded[:self.count] = y[:self.count]
         padded[self.count] = 0.0  # padding slots read a zero
         if self._in_groups is None:
             self._in_groups = sum(len(group.vertices) for group in self.groups)
@@ -480,13 +548,18 @@ class Conditions:
             np.add(np.asarray(add_to, dtype=float).T, out, out=out)
         return out.T
 
-    def _table_buffer(self):
-        """Memory for the sums of the largest block that :func:`_add_by_columns` forms (made once, kept)."""
-        if self._table_memory is None:
-            need = max((((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
-                        for _, _, base, size, _, runs in self.blocks if runs is not None), default=0)
-            self._table_memory = np.empty(need)
-        return self._table_memory
+    def _block_buffers(self):
+        """(products, sums): memory for the products of the largest block of J J^T and for its sums (made once, kept).
+
+        The sums: :func:`_add_by_columns`' table, or a block's stretch and one more entry (summed by places).
+        """
+        if self._block_memory is None:
+            products = max((count for _, count, *_ in self.blocks), default=0)
+            need = max([((base + size - 1) // runs[0] - base // runs[0] + 1) * runs[0]
+                        for _, _, base, size, _, runs in self.blocks if runs is not None]
+                       + [size + 1 for _, _, _, size, _, runs in self.blocks if runs is None], default=0)
+            self._block_memory = (np.empty(products), np.empty(need))
+        return self._block_memory
 
     def _phase_plan(self):
         """Per group, :func:`..index_runs.phased_runs` of its particles and conditions, or None (made once)."""
@@ -548,27 +621,31 @@ def _block_runs(targets, size, product_rows):
     products are taken a phase at a time as runs of evenly stepping pairs
     (:func:`..index_runs.paired_runs`). None where two runs of a row might meet (checked through
     their ranges and steps), or where the runs are on average shorter than :data:`MIN_MEAN_PHASE_RUN`
-    (the block is summed by bincount).
+    (the block is summed by its places, in the bincount's order).
 
     Returns
     -------
     list of (source, source_step, target, target_step, length), or None
     """
-    pieces = [np.arange(first + j, first + count, period) for first, count, period in product_rows
-              for j in range(period)]
+    # A row's products a phase at a time: a piece, first + j, first + j + period, ... of the products.
+    pieces = [(first + j, first + count, period) for first, count, period in product_rows for j in range(period)]
     rows = np.repeat(np.arange(len(product_rows)), [period for *_, period in product_rows])
-    lengths = np.array([len(piece) for piece in pieces])
-    order = np.concatenate(pieces)
-    piece_of = np.repeat(np.arange(len(pieces)), lengths)
-    real = targets[order] != size
-    order, piece_of = order[real], piece_of[real]
-    breaks = np.flatnonzero(np.diff(piece_of)) + 1
-    runs = paired_runs(order, targets[order], breaks, max_runs=len(targets) // MIN_MEAN_PHASE_RUN)
-    if runs is None:
-        return None
-    # Which row each run is of: its first pair's piece.
-    starts = np.cumsum([0] + [length for *_, length in runs[:-1]])
-    run_rows = rows[piece_of[starts]].tolist()
+    max_runs = len(targets) // MIN_MEAN_PHASE_RUN
+    found = _piece_runs(targets, size, pieces, max_runs)
+    if found is not None:
+        runs, run_pieces = found
+    else:
+        order = np.concatenate([np.arange(*piece) for piece in pieces])
+        piece_of = np.repeat(np.arange(len(pieces)), [len(range(*piece)) for piece in pieces])
+        real = targets[order] != size
+        order, piece_of = order[real], piece_of[real]
+        breaks = np.flatnonzero(np.diff(piece_of)) + 1
+        runs = paired_runs(order, targets[order], breaks, max_runs=max_runs)
+        if runs is None:
+            return None
+        # Which piece each run is of: its first pair's.
+        run_pieces = piece_of[np.cumsum([0] + [length for *_, length in runs[:-1]])]
+    run_rows = rows[run_pieces].tolist()
     by_row = {}
     for row, run in zip(run_rows, runs):
         by_row.setdefault(row, []).append(run)
@@ -585,6 +662,46 @@ def _block_runs(targets, size, product_rows):
     return steps.pop(), runs
 
 
+def _piece_runs(targets, size, pieces, max_runs):
+    """:func:`_block_runs`' runs where every piece is one run (a grid's interior blocks), or None.
+
+    ``pieces``: (start, stop, step) of the products, a row's phase each. A piece is one run where none
+    of its products has a padding slot (place ``size``) and its places step evenly upwards: then the
+    runs of :func:`..index_runs.paired_runs` with a break at every piece are those pieces, each read
+    as a strided slice (no array of all products' places). None where a piece is not (paired_runs
+    looks into them), or where the pieces are more than a half of ``max_runs`` (its own count, near
+    the limit, is left to it).
+
+    Returns
+    -------
+    runs : list of (source, source_step, target, target_step, length)
+    run_pieces : list of int
+        The piece of each run.
+    """
+    if 2 * len(pieces) + 2 > max_runs:
+        return None
+    runs, run_pieces = [], []
+    for index, (start, stop, step) in enumerate(pieces):
+        places = targets[start:stop:step]
+        if len(places) == 0:
+            continue
+        if len(places) == 1:
+            if int(places[0]) == size:
+                return None
+            runs.append((start, 1, int(places[0]), 1, 1))
+        else:
+            first, second, last = int(places[0]), int(places[1]), int(places[-1])
+            place_step = second - first
+            # Evenly stepping upwards (no padding: ``size`` lies past every real place, above the last).
+            if place_step <= 0 or last != first + place_step * (len(places) - 1) or last >= size:
+                return None
+            if not np.array_equal(np.diff(places), np.full(len(places) - 1, place_step)):
+                return None
+            runs.append((start, step, first, place_step, len(places)))
+        run_pieces.append(index)
+    return runs, run_pieces
+
+
 def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
     """A block's sums (:meth:`Conditions.normal_matrix`) formed a band entry of the grid column at a time.
 
@@ -595,7 +712,7 @@ def _add_by_columns(ab, products, base, size, runs, filled, table_buffer):
     grid column at a time, the entries the blocks before summed added back (a + b is b + a; the
     sums are never -0.0, so a zero added changes nothing). The block's grid columns lie in the band
     (:meth:`Conditions._pair_targets` gives runs to no other). ``table_buffer``: memory for the table
-    (made once, :meth:`Conditions._table_buffer`).
+    (made once, :meth:`Conditions._block_buffers`).
     """
     period, block_runs = runs
     first_column, end_column = base // period, (base + size - 1) // period + 1
@@ -654,6 +771,35 @@ def _transpose_phases(out, g, plan, padded, negate):
             np.negative(products, out=products)
         for j in range(period):
             vertex_runs[j].scatter_columns(out, products[:, j::period], first)
+
+
+def _slot_runs(parts):
+    """The slots as runs of consecutive particles (:meth:`Conditions._layout`), or None.
+
+    Parameters
+    ----------
+    parts : list of :class:`..index_runs.IndexRuns`
+        The slots' particles, list by list, in slot order (:meth:`Conditions._slot_parts`): the terms'
+        own runs of their ends and corners.
+
+    Returns
+    -------
+    list of (start, stop, first) Python ints
+        Slots ``start:stop`` are of particles ``first, first + 1, ...``, in slot order (each run holds a
+        particle at most once). None where a list has no runs (too short to pay, :data:`..index_runs.MIN_MEAN_RUN`)
+        or there are no slots.
+    """
+    total = sum(len(part) for part in parts)
+    if total == 0 or total >= 2**31 - 1 or any(part.runs is None for part in parts if len(part)):
+        return None
+    runs, at = [], 0
+    for part in parts:
+        if len(part):
+            starts, firsts = part.runs.T.tolist()
+            stops = starts[1:] + [len(part)]
+            runs += [(at + start, at + stop, first) for start, stop, first in zip(starts, stops, firsts)]
+        at += len(part)
+    return runs
 
 
 def _sort_runs(values, n):
@@ -773,7 +919,8 @@ class NormalEquations:
         """``x + step(r)``, as (n, 3): without held rows, ``x`` added into the step's own memory (one array less)."""
         if self.H:
             return x + self.step(r)
-        y = self.solver.solve(r)
+        # Solved straight into the memory J^T y gathers from (one copy of r, none of the solution).
+        y = self.solver.solve_into(r, self.conditions.solution_memory())
         return self.conditions.transpose_times(self.G, y, negate=True, add_to=x)
 
     def step(self, r):
@@ -839,13 +986,37 @@ class _BandedCholesky:
     def solve(self, b):
         """(J J^T + mu I)^-1 b for b of shape (count,) or (count, k)."""
         if self.factor is None:
-            # einsum, not matmul: no BLAS call (and no thread pool) for a small system.
-            if b.ndim == 1:
-                return np.einsum("ji,j->i", self.inverse_lower, np.einsum("ij,j->i", self.inverse_lower, b))
-            return np.einsum("ji,jk->ik", self.inverse_lower, np.einsum("ij,jk->ik", self.inverse_lower, b))
+            return self._dense_solve(b)
         import scipy.linalg
 
         return scipy.linalg.cho_solve_banded((self.factor, False), b, check_finite=False)
+
+    def solve_into(self, b, out):
+        """:meth:`solve` of b (count,), written into ``out`` (count,) float, contiguous; returns ``out``.
+
+        The banded factor's: LAPACK's banded solve (dpbtrs, as ``cho_solve_banded`` calls it) in
+        ``out`` itself, b copied there first (no fresh array for the solution).
+        """
+        if self.factor is None:
+            out[:] = self._dense_solve(b)
+            return out
+        from scipy.linalg import lapack
+
+        out[:] = b
+        solved, info = lapack.dpbtrs(self.factor, out, lower=0, overwrite_b=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"banded solve: dpbtrs info {info}")
+        if solved.ctypes.data != out.ctypes.data:  # (not solved in place: its copy)
+            out[:] = solved
+        return out
+
+
+    def _dense_solve(self, b):
+        """The dense factor's solve, b (count,) or (count, k)."""
+        # einsum, not matmul: no BLAS call (and no thread pool) for a small system.
+        if b.ndim == 1:
+            return np.einsum("ji,j->i", self.inverse_lower, np.einsum("ij,j->i", self.inverse_lower, b))
+        return np.einsum("ji,jk->ik", self.inverse_lower, np.einsum("ij,jk->ik", self.inverse_lower, b))
 
 
 def _lower_inverse(lower, leaf=48):
