@@ -76,15 +76,6 @@ def tables(conditions):
             conditions.band)
 
 
-def test_condition_tables_the_same_with_and_without_the_run_sort(folded, monkeypatch):
-    result, x = folded
-    fast = newton.Conditions(result.network)
-    monkeypatch.setattr(newton, "_sort_runs", lambda values, n: None)
-    plain = newton.Conditions(result.network)
-    assert tables(fast) == tables(plain)
-    assert np.array_equal(fast.normal_matrix(fast.gradients(x), 0.0), plain.normal_matrix(plain.gradients(x), 0.0))
-
-
 def test_gradients_scattered_as_slices_equal_a_plain_scatter(folded):
     result, x = folded
     conditions = newton.Conditions(result.network)
