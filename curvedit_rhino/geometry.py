@@ -203,13 +203,22 @@ def closest_points_on_polyline(polyline, queries, window=4, near_fraction=None):
     best_seg, best_t = _best_feet(polyline_t[:, :-1], np.ascontiguousarray(seg_vec.T), seg_len2, queries_t,
                                   nearest, 1 + window)
     points = seg_start[best_seg] + best_t[:, None] * seg_vec[best_seg]
-    tangents = ((1.0 - best_t)[:, None] * _vertex_tangents_at(polyline, best_seg)
-                + best_t[:, None] * _vertex_tangents_at(polyline, best_seg + 1))
+    if 2 * len(best_seg) >= len(polyline):
+        # About as many feet as vertices: each vertex's tangent once, read twice (the same values:
+        # vertex_tangents and _vertex_tangents_at are the same formulas, a row at a time).
+        every = vertex_tangents(polyline)
+        before, after = np.take(every, best_seg, axis=0), np.take(every, best_seg + 1, axis=0)
+    else:
+        before, after = _vertex_tangents_at(polyline, best_seg), _vertex_tangents_at(polyline, best_seg + 1)
+    # (1 - t) T_i + t T_i+1, in place: the same products and sum.
+    before *= (1.0 - best_t)[:, None]
+    after *= best_t[:, None]
+    tangents = np.add(before, after, out=before)
     tangents /= row_norms(tangents)[:, None]
     return points, tangents, s[best_seg] + best_t * (s[best_seg + 1] - s[best_seg])
 
 
-def _best_feet(start_t, vec_t, len2, queries_t, nearest, reach, chunk=1 << 16):
+def _best_feet(start_t, vec_t, len2, queries_t, nearest, reach, chunk=1 << 13):
     """Per query, the segment within ``reach`` of vertex ``nearest`` whose closest point is nearest.
 
     Segments one coordinate a row: ``start_t``, ``vec_t`` (3, segments), ``len2`` (segments,);
@@ -224,34 +233,59 @@ def _best_feet(start_t, vec_t, len2, queries_t, nearest, reach, chunk=1 << 16):
     q = queries_t.shape[1]
     best_seg = np.empty(q, dtype=np.int64)
     best_t = np.empty(q)
-    rows = max(1, chunk // (2 * reach))  # bounds the (rows, candidates) temporaries
-    window = np.arange(-reach, reach)
-    # The segments padded at both ends with the end ones (what the clip of the indices did): each query's
-    # candidates are then nearest + window, no clip of a (rows, candidates) index; the same values.
+    width = 2 * reach
+    # A few hundred queries a block: every (rows, candidates) array of a block stays in the core's cache.
+    rows = max(1, chunk // width)
+    # The segments padded at both ends with the end ones (what the clip of the indices did), seen as one
+    # window of candidates a vertex: row c of a window holds segments c - reach .. c + reach - 1 (clipped).
+    # A query's candidates are then one contiguous row, gathered whole; the same values.
     pad = _padded_index(len(len2), -reach, reach, len(len2) + 1)
-    start_p, vec_p = [row[pad] for row in start_t], [row[pad] for row in vec_t]
-    len2_p = len2[pad]
+    starts_w = [_windows(row[pad], width, 1) for row in start_t]
+    vecs_w = [_windows(row[pad], width, 1) for row in vec_t]
+    len2_w = _windows(len2[pad], width, 1)
+    # Blocks reused: a fresh block each time costs page faults.
+    t_block, gap_block, d2_block = (np.empty((min(rows, q), width)) for _ in range(3))
+    nan_block = np.empty((min(rows, q), width), dtype=bool)
     for first in range(0, q, rows):
         sl = slice(first, first + rows)
         at = nearest[sl]
-        segs = at[:, None] + window[None, :] + reach  # into the padded rows
-        starts = [np.take(row, segs) for row in start_p]
-        vecs = [np.take(row, segs) for row in vec_p]
-        gaps = [query[sl, None] - start for query, start in zip(queries_t, starts)]
-        along = gaps[0] * vecs[0]
-        along += gaps[1] * vecs[1]
-        along += gaps[2] * vecs[2]
+        k = len(at)
+        t, gap, d2, nan = t_block[:k], gap_block[:k], d2_block[:k], nan_block[:k]
+        starts = [window[at] for window in starts_w]
+        vecs = [window[at] for window in vecs_w]
+        # along = sum over x, y, z of (query - start) * vec, in that order
+        np.subtract(queries_t[0, sl, None], starts[0], out=t)
+        t *= vecs[0]
+        for query, start, vec in zip(queries_t[1:], starts[1:], vecs[1:]):
+            np.subtract(query[sl, None], start, out=gap)
+            gap *= vec
+            t += gap
         with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.clip(np.nan_to_num(along / np.take(len2_p, segs)), 0.0, 1.0)
-        d2 = None
-        for query, start, vec in zip(queries_t, starts, vecs):
-            gap = query[sl, None] - (start + t * vec)
-            gap *= gap
-            d2 = gap if d2 is None else np.add(d2, gap, out=d2)
+            np.divide(t, len2_w[at], out=t)
+        # clip(nan_to_num(t)): an infinity clips as the largest float does; only a NaN (0 / 0) becomes 0.
+        np.clip(t, 0.0, 1.0, out=t)
+        np.isnan(t, out=nan)
+        if nan.any():
+            t[nan] = 0.0
+        for axis, (query, start, vec) in enumerate(zip(queries_t, starts, vecs)):
+            # (query - (start + t * vec))^2, summed over x, y, z in that order
+            out = d2 if axis == 0 else gap
+            np.multiply(t, vec, out=out)
+            out += start
+            np.subtract(query[sl, None], out, out=out)
+            out *= out
+            if axis:
+                d2 += gap
         pick = np.argmin(d2, axis=1)
-        picked = np.arange(len(at))
-        best_seg[sl], best_t[sl] = np.clip(at + window[pick], 0, len(len2) - 1), t[picked, pick]
+        best_seg[sl] = np.clip(at + (pick - reach), 0, len(len2) - 1)
+        best_t[sl] = t.ravel()[np.arange(0, k * width, width) + pick]
     return best_seg, best_t
+
+
+def _windows(row, width, step):
+    """A read-only view (len(row) - (width - 1) * step, width) of a 1-d array: row c holds ``row[c + i * step]``."""
+    return np.lib.stride_tricks.as_strided(row, shape=(len(row) - (width - 1) * step, width),
+                                           strides=(row.strides[0], step * row.strides[0]), writeable=False)
 
 
 def _padded_index(n, low, high, rows):
@@ -297,7 +331,7 @@ def _nearest_vertex(vertices, queries, chunk=1 << 15):
     return out
 
 
-def _nearest_of(polyline_t, queries_t, centre, offsets, chunk=1 << 16):
+def _nearest_of(polyline_t, queries_t, centre, offsets, chunk=1 << 13):
     """Per query, the nearest vertex among ``centre + offsets`` (clipped), (q,) int.
 
     ``polyline_t`` (3, n) and ``queries_t`` (3, q): one coordinate a row. The
@@ -305,24 +339,40 @@ def _nearest_of(polyline_t, queries_t, centre, offsets, chunk=1 << 16):
     """
     q = queries_t.shape[1]
     out = np.empty(q, dtype=np.int64)
-    rows = max(1, chunk // len(offsets))
+    width = len(offsets)
+    rows = max(1, chunk // width)  # a few hundred queries a block: a block's arrays stay in the core's cache
     last = polyline_t.shape[1] - 1
     # The vertices padded at both ends with the end ones (what the clip of the indices did): the candidates
     # are then centre + offsets, no clip of a (rows, candidates) index; the same values.
     low = int(offsets[0])
     pad = _padded_index(last + 1, low, int(offsets[-1]) + 1, last + 1)
     padded = [vertex[pad] for vertex in polyline_t]
-    shifted = (offsets - low)[None, :]
+    step = int(offsets[1] - offsets[0]) if width > 1 else 1
+    if step > 0 and np.array_equal(offsets, low + step * np.arange(width)):
+        # Evenly spaced offsets (the descent's): row c of a strided view of the padded vertices holds
+        # c's candidates, gathered a row at a time instead of through a (rows, candidates) index.
+        windows = [_windows(vertex, width, step) for vertex in padded]
+
+        def candidates_of(at):
+            return [window[at] for window in windows]
+    else:
+        shifted = (offsets - low)[None, :]
+
+        def candidates_of(at):
+            index = at[:, None] + shifted  # into the padded rows
+            return [np.take(vertex, index) for vertex in padded]
+    d2_block = np.empty((min(rows, q), width))
     for start in range(0, q, rows):
         sl = slice(start, start + rows)
         at = centre[sl]
-        candidates = at[:, None] + shifted  # into the padded rows
-        d2 = None
-        for vertex, query in zip(padded, queries_t):
-            gap = np.take(vertex, candidates)
+        d2 = d2_block[:len(at)]
+        for axis, (gap, query) in enumerate(zip(candidates_of(at), queries_t)):
             gap -= query[sl, None]
-            gap *= gap
-            d2 = gap if d2 is None else np.add(d2, gap, out=d2)
+            if axis:
+                gap *= gap
+                d2 += gap
+            else:
+                np.multiply(gap, gap, out=d2)
         pick = np.argmin(d2, axis=1)
         out[sl] = np.clip(at + offsets[pick], 0, last)
     return out
