@@ -206,7 +206,8 @@ def closest_points_on_polyline(polyline, queries, window=4, near_fraction=None):
     if 2 * len(best_seg) >= len(polyline):
         # About as many feet as vertices: each vertex's tangent once, read twice (the same values:
         # vertex_tangents and _vertex_tangents_at are the same formulas, a row at a time).
-        every = vertex_tangents(polyline)
+        with np.errstate(invalid="ignore", divide="ignore"):  # a zero-length segment no foot is on: never read
+            every = vertex_tangents(polyline)
         before, after = np.take(every, best_seg, axis=0), np.take(every, best_seg + 1, axis=0)
     else:
         before, after = _vertex_tangents_at(polyline, best_seg), _vertex_tangents_at(polyline, best_seg + 1)
