@@ -198,6 +198,7 @@ def fold_pattern_command(path, options):
     result = fold_fold_pattern(path, **solve)
     run = SheetRun(outlines=[], holes=[], creases=[], angles=list(result.angles_requested), options=options,
                    result=result, source=str(path))
+    _suggest_other_routes(result, options)
     gate(result, result.folded, options.keep_unconverged, run)
     return run
 
