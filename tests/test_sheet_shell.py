@@ -189,7 +189,8 @@ def test_the_ladder_ends_at_the_first_rung_the_isometric_solver_finishes_from():
     assert 1e-11 < last_strain <= 1e-5  # ended by a try, before the ladder's own end
     _, full = thin_limit(sheet, max_seconds=120)
     assert rungs < len(full)
-    assert np.abs(sheet.springs.strains(full[rungs - 1][1].positions)).max() == pytest.approx(last_strain, rel=0.05)  # as the message rounds it
+    ended_at = np.abs(sheet.springs.strains(full[rungs - 1][1].positions)).max()
+    assert ended_at == pytest.approx(last_strain, rel=0.05)  # (as the message rounds it)
 
 
 def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, samples):
@@ -215,6 +216,6 @@ def test_a_sheet_the_isometric_ladders_leave_unfolded_names_the_shells_routes(tm
     code, _, stderr = run_cli(*args)
     assert code == 3 and not (tmp_path / "o.3dm").exists()
     assert "--thin-limit" in stderr and "--shell-thickness" in stderr and len(stderr.strip().splitlines()) == 1
-    # Folded as a shell, nothing is suggested (the shell's own stops say theirs).
-    code, _, stderr = run_cli(*args, "--shell-thickness", "0.006")
-    assert "--thin-limit" not in stderr
+    # Folded as a shell and stopped short too, nothing is suggested (the shell's own stops say theirs).
+    code, _, stderr = run_cli(*args[:-3], "--max-seconds", "0.05", "--defaults", "--shell-thickness", "0.006")
+    assert code == 3 and "--thin-limit" not in stderr
