@@ -336,10 +336,10 @@ def test_a_crease_around_a_disk_that_never_folds_flat_is_flagged():
 
 def test_a_stop_says_where_it_happened():
     # Three creases at equal angles stall (docs/sheet_method.md): the thick sheet's form is not restored.
-    stalled = fold(sd.annulus(3), 300, max_seconds=30)
+    stalled = fold(sd.annulus(3), 300, max_seconds=30, shells_after_stall=False)
     assert not stalled.converged
     assert stalled.message.startswith("stalled: the lengths could not be restored from the thick sheet's form")
-    assert "nan" not in stalled.message
+    assert "nan" not in stalled.message and "shells" not in stalled.message
     capped = fold(sd.annulus(1), 300, max_seconds=1e-3)
     assert capped.message.startswith("not converged: stopped on max_seconds in the thick sheet")
 

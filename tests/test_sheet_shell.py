@@ -209,13 +209,42 @@ def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, sa
     assert code == 2 and "--thin-limit" in stderr and len(stderr.strip().splitlines()) == 1
 
 
-def test_a_sheet_the_isometric_ladders_leave_unfolded_names_the_shells_routes(tmp_path, samples):
-    args = ("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm", "--model", "sheet",
-            "--outline", "outline", "--hole", "hole", "--crease", "crease.1", "--crease", "crease.2", "--crease",
-            "crease.3", "--angle", "40,-40,40", "--triangles", "300", "--max-seconds", "1", "--defaults")
+ANNULUS3 = ("--model", "sheet", "--outline", "outline", "--hole", "hole", "--crease", "crease.1", "--crease",
+            "crease.2", "--crease", "crease.3", "--angle", "40,-40,40", "--defaults")
+
+
+def test_after_the_ladders_stall_the_fold_goes_on_through_thinner_shells(tmp_path, samples):
+    # The 3-crease sample at equal angles: the isometric ladders stall within seconds; the shells' route
+    # then folds it isometrically (README, "Its known limits"). The cap is raised from the default 60 s
+    # only so that a slow machine does not fail the test (about 45 s here).
+    code, stdout, stderr = run_cli("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm",
+                                   *ANNULUS3, "--triangles", "1500", "--max-seconds", "300", "--json")
+    assert code == 0, stderr
+    info = json.loads(stdout)
+    assert info["converged"] and info["max_strain"] <= 1e-9 and info["shell_thickness"] is None
+    assert "after the isometric ladders stalled" in info["message"] and "from a ladder of" in info["message"]
+    assert [c["mean"] for c in info["crease_angles"]] == pytest.approx([40.0, -40.0, 40.0], abs=1e-6)
+
+
+def test_where_the_shells_do_not_fold_it_either_the_stall_says_so_and_what_is_left(tmp_path, samples):
+    args = ("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm", *ANNULUS3, "--triangles", "300")
     code, _, stderr = run_cli(*args)
-    assert code == 3 and not (tmp_path / "o.3dm").exists()
-    assert "--thin-limit" in stderr and "--shell-thickness" in stderr and len(stderr.strip().splitlines()) == 1
+    assert code == 3 and not (tmp_path / "o.3dm").exists() and len(stderr.strip().splitlines()) == 1
+    assert "through thinner and thinner shells neither" in stderr and "--shell-thickness" in stderr
+    assert "--thin-limit" not in stderr  # tried already
+    # Stopped short by the cap instead, before the ladders end, the fold names both routes.
+    code, _, stderr = run_cli(*args, "--max-seconds", "0.05")
+    assert code == 3 and "--thin-limit" in stderr and "--shell-thickness" in stderr
     # Folded as a shell and stopped short too, nothing is suggested (the shell's own stops say theirs).
-    code, _, stderr = run_cli(*args[:-3], "--max-seconds", "0.05", "--defaults", "--shell-thickness", "0.006")
-    assert code == 3 and "--thin-limit" not in stderr
+    code, _, stderr = run_cli(*args, "--max-seconds", "0.05", "--shell-thickness", "0.006")
+    assert code == 3 and "--thin-limit" not in stderr and "shells" not in stderr
+
+
+def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
+    drawing = sd.annulus(3)
+    stalled = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                         triangles=300, max_seconds=8)  # the ladders stall in a second or two
+    assert not stalled.converged and "too little time left" in stalled.message
+    off = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                     triangles=300, shells_after_stall=False)
+    assert not off.converged and "shells" not in off.message

@@ -181,12 +181,21 @@ _ROUTES_AFTER = (STALLED, MAX_SECONDS, MAX_ITERATIONS)
 def _suggest_other_routes(result, options):
     """Where the isometric sheet's own ladders stopped short, say which other routes may fold it: through
     thinner and thinner shells (they fold the 3-crease annulus at equal angles, which the ladders do not;
-    README, "Its known limits"), or as a shell of a given thickness."""
+    README, "Its known limits"; after a stall the fold takes that route itself, where time is left), or
+    as a shell of a given thickness."""
+    from ..sheet import SHELLS_ROUTE_FAILED, SHELLS_ROUTE_NO_TIME
+
     if result.converged or result.stop_reason not in _ROUTES_AFTER or options.thin_limit \
             or options.shell_thickness is not None:
         return
-    result.message += ("; the isometric sheet may still fold through thinner and thinner shells (--thin-limit, "
-                       "slower: give --max-seconds 600), or as a shell (--shell-thickness T)")
+    if SHELLS_ROUTE_FAILED in result.message:  # tried after the stall, in the time cap
+        result.message += "; as a shell (--shell-thickness T) it may still fold"
+    elif SHELLS_ROUTE_NO_TIME in result.message:
+        result.message += ("; --max-seconds 600 leaves time for the shells' route, or fold it as a shell "
+                           "(--shell-thickness T)")
+    else:
+        result.message += ("; the isometric sheet may still fold through thinner and thinner shells (--thin-limit, "
+                           "slower: give --max-seconds 600), or as a shell (--shell-thickness T)")
 
 
 def fold_pattern_command(path, options):

@@ -24,9 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import time
+
 import numpy as np
 
 from ..errors import InputError
+from ..solvers.stops import STALLED
 from .model import Sheet, build_sheet
 from .triangulate import Plane, build_flat_mesh, fit_drawing_plane
 
@@ -146,7 +149,7 @@ def _check_angles(angles, count):
 def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, per_segment=False, joins=(),
                tol_strain=1e-9, max_seconds=60.0, max_iterations=2000, absolute_tolerance=None, snap_tolerance=None,
                free_seams=True, perturbation=1e-6, seed=0, rulings=True, blas_threads=1, thickness=None,
-               thin_limit=False, **solver_options):
+               thin_limit=False, shells_after_stall=True, **solver_options):
     """Fold a triangulated sheet along crease curves with the least bending.
 
     Parameters
@@ -187,6 +190,9 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
         Reach the isometric sheet through thinner and thinner shells
         (:func:`.shell.solve_through_thin_limit`): slower, and it folds some drawings the isometric
         solver's own ladders do not (three equal creases on a fine enough mesh).
+    shells_after_stall : bool
+        Where the isometric solver's ladders stall, take that route in what is left of ``max_seconds``
+        (at least :data:`SHELLS_MIN_SECONDS`; the default). False: stop at the stall.
     **solver_options
         Passed to :func:`curvedit_rhino.sheet.solve.solve_sheet` (or, with ``thickness``,
         :func:`curvedit_rhino.sheet.shell.solve_thick_sheet`).
@@ -201,11 +207,12 @@ def fold_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles
     return fold_flat_sheet(sheet, plane, mesh.crease_chains, thickness=thickness, per_segment=per_segment,
                            tol_strain=tol_strain, blas_threads=blas_threads, rulings=rulings, max_seconds=max_seconds,
                            max_iterations=max_iterations, perturbation=perturbation, seed=seed, thin_limit=thin_limit,
+                           shells_after_stall=shells_after_stall,
                            **solver_options)
 
 
 def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=False, tol_strain=1e-9,
-                    blas_threads=1, rulings=True, thin_limit=False, **solver_options):
+                    blas_threads=1, rulings=True, thin_limit=False, shells_after_stall=True, **solver_options):
     """Fold a flat sheet (of :func:`flat_sheet`, or a FOLD pattern's): the isometric sheet, or with
     ``thickness`` the thick one; the parameters are :func:`fold_sheet`'s.
 
@@ -228,8 +235,54 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
         from .solve import solve_sheet as isometric
 
     sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
+    t0 = time.perf_counter()
     solve = _run(isometric, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
+    if shells_after_stall and not thin_limit and solve.stop_reason == STALLED:
+        solve = _through_shells_after_a_stall(sheet, solve, blas_threads, time.perf_counter() - t0,
+                                              per_segment=per_segment, tol_strain=tol_strain, **solver_options)
     return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings)
+
+
+#: Seconds the time cap must still hold for the shells' route after a stall (it needs tens of seconds
+#: where it succeeds: 42 s for the 3-crease sample at 1,529 triangles).
+SHELLS_MIN_SECONDS = 10.0
+#: What a stalled solve's message says after the shells' route (the command layer reads them to say
+#: what is left to try).
+SHELLS_ROUTE_FAILED = "through thinner and thinner shells neither"
+SHELLS_ROUTE_NO_TIME = "too little time left"
+
+
+def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_segment, tol_strain,
+                                  max_seconds=60.0, **options):
+    """After the isometric ladders stalled: the isometric sheet through thinner and thinner shells
+    (:func:`.shell.solve_through_thin_limit`), in what is left of ``max_seconds``.
+
+    Its answer where it converges (its message saying the stall before it); else the stalled solve, its
+    message saying the route failed too. The 3-crease annulus at equal angles stalls in the ladders
+    within seconds and folds this way (README, "Its known limits").
+    """
+    from .shell import solve_through_thin_limit
+
+    left = max_seconds - spent
+    if left < SHELLS_MIN_SECONDS:
+        stalled.message += f"; {SHELLS_ROUTE_NO_TIME} ({left:.3g} s) to try thinner and thinner shells"
+        return stalled
+    shared = {key: options[key] for key in ("max_iterations", "perturbation", "seed") if key in options}
+    t0 = time.perf_counter()
+    through = _run(solve_through_thin_limit, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
+                   max_seconds=left, **shared)
+    took = time.perf_counter() - t0
+    first_seconds = float(stalled.history[-1, 0]) if len(stalled.history) else spent
+    if through.converged:
+        through.message = f"{through.message}; after the isometric ladders stalled ({first_seconds:.3g} s)"
+        through.iterations += stalled.iterations
+        if len(through.history):
+            through.history = np.concatenate([stalled.history.reshape(-1, 2), through.history + [spent, 0.0]])
+        return through
+    stalled.message += (f"; {SHELLS_ROUTE_FAILED} ({through.stop_reason}, "
+                        f"{through.iterations} iterations in {took:.3g} s)")
+    stalled.iterations += through.iterations
+    return stalled
 
 
 def flat_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, joins=(),
