@@ -232,6 +232,10 @@ def test_where_the_shells_do_not_fold_it_either_the_stall_says_so_and_what_is_le
     assert code == 3 and not (tmp_path / "o.3dm").exists() and len(stderr.strip().splitlines()) == 1
     assert "through thinner and thinner shells neither" in stderr and "--shell-thickness" in stderr
     assert "--thin-limit" not in stderr  # tried already
+    code, stdout, _ = run_cli(*args, "--keep-unconverged", "--json", "-o", tmp_path / "kept.3dm")
+    info = json.loads(stdout)
+    route = float(info["message"].split(" iterations in ")[1].split(" s)")[0])
+    assert code == 3 and not info["converged"] and info["seconds"] >= route > 0  # its seconds count the shells' try
     # Stopped short by the cap instead, before the ladders end, the fold names both routes.
     code, _, stderr = run_cli(*args, "--max-seconds", "0.05")
     assert code == 3 and "--thin-limit" in stderr and "--shell-thickness" in stderr
@@ -248,3 +252,9 @@ def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
     off = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
                      triangles=300, shells_after_stall=False)
     assert not off.converged and "shells" not in off.message
+    # On this mesh (the polylines' 332 triangles, not the sample's) the shells' route folds it.
+    through = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
+                         triangles=300)
+    assert through.converged and through.max_strain <= 1e-9 and "after the isometric ladders stalled" in through.message
+    assert through.seconds > off.seconds
+

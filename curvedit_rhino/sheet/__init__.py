@@ -282,6 +282,8 @@ def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_se
     stalled.message += (f"; {SHELLS_ROUTE_FAILED} ({through.stop_reason}, "
                         f"{through.iterations} iterations in {took:.3g} s)")
     stalled.iterations += through.iterations
+    if len(stalled.history):  # the returned form's error at the end of the whole fold: its seconds count the try
+        stalled.history = np.vstack([stalled.history, [spent + took, stalled.history[-1, 1]]])
     return stalled
 
 
