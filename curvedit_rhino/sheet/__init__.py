@@ -272,9 +272,8 @@ def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_se
     through = _run(solve_through_thin_limit, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
                    max_seconds=left, **shared)
     took = time.perf_counter() - t0
-    first_seconds = float(stalled.history[-1, 0]) if len(stalled.history) else spent
     if through.converged:
-        through.message = f"{through.message}; after the isometric ladders stalled ({first_seconds:.3g} s)"
+        through.message = f"{through.message}; after the isometric ladders stalled ({spent:.3g} s)"
         through.iterations += stalled.iterations
         if len(through.history):
             through.history = np.concatenate([stalled.history.reshape(-1, 2), through.history + [spent, 0.0]])

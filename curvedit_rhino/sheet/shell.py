@@ -403,10 +403,9 @@ def solve_through_thin_limit(sheet, *, per_segment=False, tol_strain=1e-9, max_s
     strain = float(np.abs(sheet.springs.strains(x)).max())
     if not (tries and (tries[-1][1].converged or tries[-1][2] is x)):  # not tried from the last form yet
         isometric(x)
-    tries = [(ended, solve) for ended, solve, _ in tries]
-    ended, solve = tries[-1]
+    ended, solve, _ = tries[-1]
     ladder_seconds = ended - float(solve.history[-1, 0]) if len(solve.history) else ended
-    solve.iterations += sum(s.iterations for _, s in rungs) + sum(s.iterations for _, s in tries[:-1])
+    solve.iterations += sum(s.iterations for _, s in rungs) + sum(s.iterations for _, s, _ in tries[:-1])
     if len(solve.history):
         solve.history[:, 0] += ladder_seconds  # seconds since the ladder began: the fold's whole time
     solve.message = (f"{solve.message}; from a ladder of {len(rungs)} shells, {rungs[0][0]:g} to {rungs[-1][0]:.3g} "
