@@ -246,15 +246,12 @@ def test_where_the_shells_do_not_fold_it_either_the_stall_says_so_and_what_is_le
 
 def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
     drawing = sd.annulus(3)
-    stalled = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
-                         triangles=300, max_seconds=8)  # the ladders stall in a second or two
+    stalled = _fold(drawing, None, 300, max_seconds=8)  # the ladders stall in a second or two
     assert not stalled.converged and "too little time left" in stalled.message
-    off = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
-                     triangles=300, shells_after_stall=False)
+    off = _fold(drawing, None, 300, shells_after_stall=False)
     assert not off.converged and "shells" not in off.message
     # On this mesh (the polylines' 332 triangles, not the sample's) the shells' route folds it.
-    through = fold_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
-                         triangles=300)
+    through = _fold(drawing, None, 300)
     assert through.converged and through.max_strain <= 1e-9 and "after the isometric ladders stalled" in through.message
     assert through.seconds > off.seconds
 
