@@ -126,6 +126,7 @@ def test_shell_thickness_from_the_command_line(tmp_path, samples):
     model = r.File3dm.Read(str(out))
     mesh = next(o for o in model.Objects if o.Attributes.GetUserString("curvedit.role") == "mesh")
     assert mesh.Attributes.GetUserString("curvedit.shell_thickness") == "0.01"
+    assert info["route"] == "shell" and mesh.Attributes.GetUserString("curvedit.route") == "shell"
     assert float(mesh.Attributes.GetUserString("curvedit.rms_strain")) == pytest.approx(info["rms_strain"], rel=1e-5)
 
 
@@ -201,6 +202,7 @@ def test_thin_limit_from_the_command_line_folds_the_isometric_sheet(tmp_path, sa
     info = json.loads(stdout)
     assert info["converged"] and info["max_strain"] <= 1e-9 and info["shell_thickness"] is None
     assert "from a ladder of" in info["message"] and "shells" in info["message"]
+    assert info["route"] == "thin limit" and info["after_stall"] is None
     ladder = float(info["message"].split("thick (")[1].split(" s,")[0])
     assert info["seconds"] >= ladder  # the fold's time counts the ladder's
     code, _, stderr = run_cli("fold", samples / "sheet_fan.3dm", "-o", tmp_path / "p.3dm", "--model", "sheet",
@@ -223,6 +225,7 @@ def test_after_the_ladders_stall_the_fold_goes_on_through_thinner_shells(tmp_pat
     info = json.loads(stdout)
     assert info["converged"] and info["max_strain"] <= 1e-9 and info["shell_thickness"] is None
     assert "after the isometric ladders stalled" in info["message"] and "from a ladder of" in info["message"]
+    assert info["route"] == "shells after a stall" and info["after_stall"] == "folded"
     assert [c["mean"] for c in info["crease_angles"]] == pytest.approx([40.0, -40.0, 40.0], abs=1e-6)
 
 
@@ -236,6 +239,7 @@ def test_where_the_shells_do_not_fold_it_either_the_stall_says_so_and_what_is_le
     info = json.loads(stdout)
     route = float(info["message"].split(" iterations in ")[1].split(" s)")[0])
     assert code == 3 and not info["converged"] and info["seconds"] >= route > 0  # its seconds count the shells' try
+    assert info["route"] == "isometric ladders" and info["after_stall"] == "failed"  # the form is the stall's
     # Stopped short by the cap instead, before the ladders end, the fold names both routes.
     code, _, stderr = run_cli(*args, "--max-seconds", "0.05")
     assert code == 3 and "--thin-limit" in stderr and "--shell-thickness" in stderr
@@ -248,10 +252,13 @@ def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
     drawing = sd.annulus(3)
     stalled = _fold(drawing, None, 300, max_seconds=8)  # the ladders stall in a second or two
     assert not stalled.converged and "too little time left" in stalled.message
+    assert stalled.after_stall == "too little time"
     off = _fold(drawing, None, 300, shells_after_stall=False)
     assert not off.converged and "shells" not in off.message
+    assert off.route == "isometric ladders" and off.after_stall is None
     # On this mesh (the polylines' 332 triangles, not the sample's) the shells' route folds it.
     through = _fold(drawing, None, 300)
     assert through.converged and through.max_strain <= 1e-9 and "after the isometric ladders stalled" in through.message
+    assert through.route == "shells after a stall" and through.after_stall == "folded"
     assert through.seconds > off.seconds
 

@@ -112,6 +112,8 @@ class SheetRun(RunOfResult):
             "rulings": int(len(r.rulings)),
             "per_segment": self.options.per_segment,
             "shell_thickness": r.thickness,
+            "route": r.route,
+            "after_stall": r.after_stall,
             "rms_strain": float(r.rms_strain),
             "warnings": list(r.warnings),
         }
@@ -183,14 +185,14 @@ def _suggest_other_routes(result, options):
     thinner and thinner shells (they fold the 3-crease annulus at equal angles, which the ladders do not;
     README, "Its known limits"; after a stall the fold takes that route itself, where time is left), or
     as a shell of a given thickness."""
-    from ..sheet import SHELLS_ROUTE_FAILED, SHELLS_ROUTE_NO_TIME
+    from ..sheet import AFTER_STALL_FAILED, AFTER_STALL_NO_TIME
 
     if result.converged or result.stop_reason not in _ROUTES_AFTER or options.thin_limit \
             or options.shell_thickness is not None:
         return
-    if SHELLS_ROUTE_FAILED in result.message:  # tried after the stall, in the time cap
+    if result.after_stall == AFTER_STALL_FAILED:  # tried after the stall, in the time cap
         result.message += "; as a shell (--shell-thickness T) it may still fold"
-    elif SHELLS_ROUTE_NO_TIME in result.message:
+    elif result.after_stall == AFTER_STALL_NO_TIME:
         result.message += ("; --max-seconds 600 leaves time for the shells' route, or fold it as a shell "
                            "(--shell-thickness T)")
     else:
@@ -230,6 +232,7 @@ def sheet_user_text(run, role, index, run_name, units):
         "curvedit.triangles": str(s["triangles"]),
         "curvedit.bending_energy": f"{s['bending_energy']:.6g}",
         "curvedit.stationarity": f"{s['stationarity']:.3g}",
+        "curvedit.route": s["route"],
         "curvedit.source_outlines": ",".join(s["outlines"]),
         "curvedit.source_holes": ",".join(s["holes"]),
         "curvedit.source_creases": ",".join(s["creases"]),

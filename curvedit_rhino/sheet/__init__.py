@@ -34,6 +34,17 @@ from .model import Sheet, build_sheet
 from .triangulate import Plane, build_flat_mesh, fit_drawing_plane
 
 
+#: :attr:`SheetResult.route` values.
+ROUTE_LADDERS = "isometric ladders"
+ROUTE_THIN_LIMIT = "thin limit"
+ROUTE_SHELLS_AFTER_STALL = "shells after a stall"
+ROUTE_SHELL = "shell"
+#: :attr:`SheetResult.after_stall` values.
+AFTER_STALL_FOLDED = "folded"
+AFTER_STALL_FAILED = "failed"
+AFTER_STALL_NO_TIME = "too little time"
+
+
 @dataclass
 class SheetResult:
     """A folded sheet: one flat record.
@@ -76,6 +87,13 @@ class SheetResult:
         The sheet's thickness (model units), or None for the isometric sheet.
     rms_strain : float
         Root mean square of every edge's strain.
+    route : str
+        What made the form: :data:`ROUTE_LADDERS` (the isometric solver's own ladders),
+        :data:`ROUTE_THIN_LIMIT` (``thin_limit``), :data:`ROUTE_SHELLS_AFTER_STALL` (the ladders stalled and
+        the shells' route folded it) or :data:`ROUTE_SHELL` (a sheet with a thickness).
+    after_stall : str or None
+        Where the ladders stalled and ``shells_after_stall`` was on: what the shells' route did,
+        :data:`AFTER_STALL_FOLDED`, :data:`AFTER_STALL_FAILED` or :data:`AFTER_STALL_NO_TIME`; else None.
     iterations : int
     seconds : float
     history : (k, 2) float
@@ -113,6 +131,8 @@ class SheetResult:
     stationarity: float = float("nan")
     thickness: float | None = None
     rms_strain: float = float("nan")
+    route: str = ROUTE_LADDERS
+    after_stall: str | None = None
 
     def __repr__(self):
         angles = ", ".join(f"{m:.4g}" for m in self.angle_mean)
@@ -228,7 +248,8 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
 
         # A sheet that stretches folds a disk at any angles: the isometric refusal does not apply.
         solve = _run(solve_thick_sheet, sheet, blas_threads, thickness, per_segment=per_segment, **solver_options)
-        return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings, thickness=thickness)
+        return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings, thickness=thickness,
+                           route=ROUTE_SHELL)
     if thin_limit:
         from .shell import solve_through_thin_limit as isometric
     else:
@@ -237,19 +258,20 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
     sheet.refuse_unfoldable_disks(per_segment, DISK_FLAT_DEGREES)
     t0 = time.perf_counter()
     solve = _run(isometric, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain, **solver_options)
+    route, after_stall = (ROUTE_THIN_LIMIT if thin_limit else ROUTE_LADDERS), None
     if shells_after_stall and not thin_limit and solve.stop_reason == STALLED:
-        solve = _through_shells_after_a_stall(sheet, solve, blas_threads, time.perf_counter() - t0,
-                                              per_segment=per_segment, tol_strain=tol_strain, **solver_options)
-    return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings)
+        solve, after_stall = _through_shells_after_a_stall(sheet, solve, blas_threads, time.perf_counter() - t0,
+                                                           per_segment=per_segment, tol_strain=tol_strain,
+                                                           **solver_options)
+        if after_stall == AFTER_STALL_FOLDED:
+            route = ROUTE_SHELLS_AFTER_STALL
+    return make_result(sheet, plane, solve, crease_chains, with_rulings=rulings, route=route,
+                       after_stall=after_stall)
 
 
 #: Seconds the time cap must still hold for the shells' route after a stall (it needs tens of seconds
 #: where it succeeds: 42 s for the 3-crease sample at 1,529 triangles).
 SHELLS_MIN_SECONDS = 10.0
-#: What a stalled solve's message says after the shells' route (the command layer reads them to say
-#: what is left to try).
-SHELLS_ROUTE_FAILED = "through thinner and thinner shells neither"
-SHELLS_ROUTE_NO_TIME = "too little time left"
 
 
 def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_segment, tol_strain,
@@ -257,16 +279,17 @@ def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_se
     """After the isometric ladders stalled: the isometric sheet through thinner and thinner shells
     (:func:`.shell.solve_through_thin_limit`), in what is left of ``max_seconds``.
 
-    Its answer where it converges (its message saying the stall before it); else the stalled solve, its
-    message saying the route failed too. The 3-crease annulus at equal angles stalls in the ladders
+    Returns (solve, outcome): its answer where it converges (its message saying the stall before it),
+    else the stalled solve, its message saying the route failed too; outcome one of the ``AFTER_STALL_*``.
+    The 3-crease annulus at equal angles stalls in the ladders
     within seconds and folds this way (README, "Its known limits").
     """
     from .shell import solve_through_thin_limit
 
     left = max_seconds - spent
     if left < SHELLS_MIN_SECONDS:
-        stalled.message += f"; {SHELLS_ROUTE_NO_TIME} ({left:.3g} s) to try thinner and thinner shells"
-        return stalled
+        stalled.message += f"; too little time left ({left:.3g} s) to try thinner and thinner shells"
+        return stalled, AFTER_STALL_NO_TIME
     shared = {key: options[key] for key in ("max_iterations", "perturbation", "seed") if key in options}
     t0 = time.perf_counter()
     through = _run(solve_through_thin_limit, sheet, blas_threads, per_segment=per_segment, tol_strain=tol_strain,
@@ -277,13 +300,13 @@ def _through_shells_after_a_stall(sheet, stalled, blas_threads, spent, *, per_se
         through.iterations += stalled.iterations
         if len(through.history):
             through.history = np.concatenate([stalled.history.reshape(-1, 2), through.history + [spent, 0.0]])
-        return through
-    stalled.message += (f"; {SHELLS_ROUTE_FAILED} ({through.stop_reason}, "
+        return through, AFTER_STALL_FOLDED
+    stalled.message += (f"; through thinner and thinner shells neither ({through.stop_reason}, "
                         f"{through.iterations} iterations in {took:.3g} s)")
     stalled.iterations += through.iterations
     if len(stalled.history):  # the returned form's error at the end of the whole fold: its seconds count the try
         stalled.history = np.vstack([stalled.history, [spent + took, stalled.history[-1, 1]]])
-    return stalled
+    return stalled, AFTER_STALL_FAILED
 
 
 def flat_sheet(outlines, creases, angles, *, holes=(), mesh_size=None, triangles=None, joins=(),
@@ -337,8 +360,10 @@ def _seam_edges(mesh):
     return key[1:][same]
 
 
-def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickness=None):
-    """The SheetResult of a solve (positions mapped back to the drawing); ``thickness``: the thick sheet's."""
+def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickness=None, route=ROUTE_LADDERS,
+                after_stall=None):
+    """The SheetResult of a solve (positions mapped back to the drawing); ``thickness``: the thick sheet's;
+    ``route`` and ``after_stall``: :class:`SheetResult`'s."""
     from .rulings import trace_rulings
 
     x = solve.positions
@@ -408,6 +433,8 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickn
         local=x,
         thickness=thickness,
         rms_strain=float(np.sqrt(np.mean(strains**2))),
+        route=route,
+        after_stall=after_stall,
     )
 
 
