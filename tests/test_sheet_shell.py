@@ -218,7 +218,7 @@ ANNULUS3 = ("--model", "sheet", "--outline", "outline", "--hole", "hole", "--cre
 def test_after_the_ladders_stall_the_fold_goes_on_through_thinner_shells(tmp_path, samples):
     # The 3-crease sample at equal angles: the isometric ladders stall within seconds; the shells' route
     # then folds it isometrically (README, "Its known limits"). The cap is raised from the default 60 s
-    # only so that a slow machine does not fail the test (about 45 s here).
+    # only so that a slow machine does not fail the test (about 26 s here).
     code, stdout, stderr = run_cli("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm",
                                    *ANNULUS3, "--triangles", "1500", "--max-seconds", "300", "--json")
     assert code == 0, stderr
@@ -262,3 +262,17 @@ def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
     assert through.route == "shells after a stall" and through.after_stall == "folded"
     assert through.seconds > off.seconds
 
+
+
+def test_newtons_second_order_correction_keeps_the_form_and_saves_steps():
+    # The two-piece drawing's free seam: a nearly flat mode, where the plain Newton steps crawl.
+    sheet = _sheet(sd.two_pieces(), 600)
+    plain = solve_thick_sheet(sheet, 0.006, second_order=False)
+    corrected = solve_thick_sheet(sheet, 0.006)
+    assert plain.converged and corrected.converged
+    bending = ShellEnergy(sheet, 0.006).bending
+    assert bending.energy(corrected.positions) == pytest.approx(bending.energy(plain.positions), rel=1e-7)
+    assert corrected.iterations < plain.iterations  # 24 against 30 factorisations, measured
+    # At 300 triangles the plain steps ran past 2,000 factorisations unconverged; the corrected ones take 128.
+    coarse = solve_thick_sheet(_sheet(sd.two_pieces(), 300), 0.006, max_iterations=600)
+    assert coarse.converged

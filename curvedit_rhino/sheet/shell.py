@@ -129,7 +129,8 @@ class ShellEnergy:
 
 def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, max_iterations=2000,  # noqa: C901
                       step_degrees=10.0, perturbation=1e-6, seed=0, rtol_gradient=1e-4, stage_steps=10,
-                      stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, factorizer="auto", trace=None, start=None):
+                      stage_rtol=1e-3, newton_below=1e-3, lam=1e-10, second_order=True, factorizer="auto", trace=None,
+                      start=None):
     """Fold a sheet of thickness ``thickness`` to its creases' angles (see the module docstring).
 
     Parameters
@@ -155,6 +156,11 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
     lam : float
         Relative damping of M (1e-8, the isometric solver's, slowed a free seam's nearly flat mode to 400
         steps on the two-piece drawing; 1e-10 takes 26).
+    second_order : bool
+        Newton's steps with a second-order correction (one more solve with the step's factor), where it
+        lowers P more than the plain step: 25 against 41 s for the shells' ladder of the 3-crease sample
+        (1,529 triangles), 31 against 137 factorisations for the two-piece drawing at t = 0.006, the same
+        forms (docs/sheet_method.md, round 9). False: the plain steps.
     factorizer : str
         As for :func:`curvedit_rhino.sheet.solve.solve_sheet_once`.
     trace : callable, optional
@@ -225,25 +231,42 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         if kkt is None:
             return x, value, r, 0.0, False
         dx, _ = kkt.solve(g, r)
+
+        def taken(trial, v_trial, r_trial, alpha, corrected=False):
+            fall = (value - v_trial) / max(abs(value), 1e-300)
+            if trace is not None:
+                trace("shell", {"value": v_trial, "alpha": alpha, "newton": newton, "fall": fall, "shift": shift[0],
+                                "stationarity": stationarity, "strain": monitor.max_strain(trial),
+                                "corrected": corrected})
+            return trial, v_trial, r_trial, max(fall, 0.0), True
+
+        alpha = 1.0
         if newton:
+            full = x + dx.reshape(-1, 3)
+            v_full, r_full = energy(full)
             # Near the minimum P's changes sink below its roundoff, and a line search on P alone would halve
             # a good Newton step to nothing: a full step that leaves P within roundoff is taken where it
             # lowers the gradient instead.
-            trial = x + dx.reshape(-1, 3)
-            v_trial, r_trial = energy(trial)
-            if np.isfinite(v_trial) and abs(v_trial - value) <= ROUNDOFF * abs(value) \
-                    and stationarity_of(*gradients(trial, r_trial)[2:]) < stationarity:
-                return trial, v_trial, r_trial, max((value - v_trial) / abs(value), 0.0), True
-        alpha = 1.0
+            if np.isfinite(v_full) and abs(v_full - value) <= ROUNDOFF * abs(value) \
+                    and stationarity_of(*gradients(full, r_full)[2:]) < stationarity:
+                return taken(full, v_full, r_full, 1.0)
+            if second_order:
+                # The step leaves the stiff rows' linearisation (the lengths', in a thin shell) at second
+                # order, and P's steep walls then cut it short (the Maratos effect). Corrected with the same
+                # factor towards what the linear step aimed at, it keeps its length.
+                dc, _ = kkt.solve(np.zeros_like(g), r_full - r - Js @ dx)
+                corrected = full + dc.reshape(-1, 3)
+                v_c, r_c = energy(corrected)
+                if np.isfinite(v_c) and v_c < value and not (np.isfinite(v_full) and v_full <= v_c):
+                    return taken(corrected, v_c, r_c, 1.0, corrected=True)
+            if np.isfinite(v_full) and v_full < value:
+                return taken(full, v_full, r_full, 1.0)
+            alpha = 0.5
         for _ in range(30):
             trial = x + alpha * dx.reshape(-1, 3)
             v_trial, r_trial = energy(trial)
             if np.isfinite(v_trial) and v_trial < value:
-                fall = (value - v_trial) / max(abs(value), 1e-300)
-                if trace is not None:
-                    trace("shell", {"value": v_trial, "alpha": alpha, "newton": newton, "fall": fall, "shift": shift[0],
-                                    "stationarity": stationarity, "strain": monitor.max_strain(trial)})
-                return trial, v_trial, r_trial, fall, True
+                return taken(trial, v_trial, r_trial, alpha)
             alpha *= 0.5
         return x, value, r, 0.0, False
 
