@@ -128,3 +128,28 @@ def test_a_cancelled_file_keeps_its_last_real_result(tmp_path, samples):
     assert cancelled["iterations"] == earlier["b_hang.3dm"]["iterations"] and "Ctrl-C" in cancelled["reason"]
     assert (out / "b_hang.folded.3dm").exists()  # the earlier output is left as it was
     assert not list(out.rglob("*.tmp"))
+
+
+WORKER_MASK = """
+import signal, sys
+from curvedit_rhino.commands.batch import WorkerPool
+if __name__ == "__main__":
+    pool = WorkerPool(1)
+    worker = pool._start()
+    status = open(f"/proc/{worker.process.pid}/status").read()
+    blocked = int(next(line for line in status.splitlines() if line.startswith("SigBlk:")).split()[1], 16)
+    pool.close()
+    sys.exit(0 if blocked & (1 << (signal.SIGINT - 1)) else 1)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_batch_workers_start_with_ctrl_c_blocked(tmp_path):
+    # In a fresh process: multiprocessing's resource tracker, started on the first start, unblocks SIGINT
+    # behind it, and the workers then started with it unblocked (a Ctrl-C before their first line printed a
+    # KeyboardInterrupt from one of them).
+    script = tmp_path / "mask.py"
+    script.write_text(WORKER_MASK)
+    done = subprocess.run([sys.executable, str(script)], cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                          timeout=60)
+    assert done.returncode == 0

@@ -45,6 +45,7 @@ import threading
 import time
 from collections import Counter, deque
 from contextlib import contextmanager
+from multiprocessing import resource_tracker
 from multiprocessing.connection import wait
 from pathlib import Path
 
@@ -484,6 +485,10 @@ class WorkerPool:
         parent_end, child_end = self.context.Pipe()
         process = self.context.Process(target=_worker_main, args=(child_end,), daemon=True,
                                        name="curvedit-batch-worker")
+        # multiprocessing starts its resource tracker on the first start, and unblocks SIGINT in this thread
+        # once it has: inside the block, the forkserver (and every worker it forks) would start with SIGINT
+        # unblocked, and a Ctrl-C before a worker's first line would print its KeyboardInterrupt.
+        resource_tracker.ensure_running()
         with _sigint_blocked():
             process.start()
         child_end.close()
