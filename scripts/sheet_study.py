@@ -89,7 +89,7 @@ def row_of(name, drawing, r):
     reached = "; ".join(f"{a:.2f} / {m:.9f} / {b:.2f}" for a, m, b in zip(r.angle_min, r.angle_mean, r.angle_max))
     return (f"| {name} | {len(r.faces_vertices)} | {r.converged} | {r.max_strain:.2g} | "
             f"{', '.join(f'{a:g}' for a in drawing['angles'])} | {reached} | {r.bending_energy:.4g} | "
-            f"{r.max_bend:.3g} | {r.iterations} | {r.seconds:.2f} |")
+            f"{r.max_bend:.3g} | {r.iterations} | {r.seconds:.2f} | {r.route} |")
 
 
 def section_cases(lines):
@@ -100,8 +100,8 @@ def section_cases(lines):
              "bean": (sd.bean(), 1200), "two joined pieces": (sd.two_pieces(), 1200)}
     lines += ["## (a) Isometry and held angles", "",
               ("| case | triangles | converged | max strain | requested | reached min / mean / max (deg) | "
-               "bending | max non-crease dihedral (deg) | iterations | seconds |"),
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+               "bending | max non-crease dihedral (deg) | iterations | seconds | route |"),
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     results = {}
     for name, (drawing, tri) in cases.items():
         r = fold(drawing, tri, max_seconds=120)
@@ -348,11 +348,12 @@ def section_scaling(lines, quick):
 def section_annuli(lines, quick):
     lines += ["## (f) The 2- and 3-crease annuli: angle, width, mesh", "",
               "Annuli of inner radius 0.5, creases evenly spaced, alternating valley and mountain.", "",
-              "| creases | outer radius | angles | triangles | converged | max strain | reached min / max (deg) |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+              "| creases | outer radius | angles | triangles | converged | max strain | reached min / max (deg) | route |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     specs = [(2, 2.0, 20.0, None, 1200), (2, 3.0, 40.0, None, 1200), (3, 2.0, 20.0, None, 1200),
              (3, 3.5, 30.0, None, 1200)]
-    # Three creases with the middle one folding half as far: the equal angles above stall.
+    # Three creases with the middle one folding half as far (the equal angles fold only through the shells
+    # after the ladders stall, on some meshes).
     specs += [(3, 2.0, None, [40.0, -20.0, 40.0], count) for count in (500, 1000, 1500, 2000)]
     if quick:
         specs = specs[:1]
@@ -368,7 +369,7 @@ def section_annuli(lines, quick):
         reached = "; ".join(f"{a:.1f} / {b:.1f}" for a, b in zip(r.angle_min, r.angle_max))
         asked = ", ".join(f"{a:g}" for a in drawing["angles"])
         lines.append(f"| {creases} | {outer:g} | {asked} | {len(r.faces_vertices)} | {r.converged} | "
-                     f"{r.max_strain:.2g} | {reached} |")
+                     f"{r.max_strain:.2g} | {reached} | {r.route} |")
         print("annulus", creases, outer, asked, r, flush=True)
     lines += ["", (f"{stalled} of {len(specs)} stalled. In {unfolding} of {len(specs)}, converged or not, a crease "
                    "comes within a degree of flat or folds the other way somewhere along it: the saddle the sheet "

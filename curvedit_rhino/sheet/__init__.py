@@ -270,7 +270,7 @@ def fold_flat_sheet(sheet, plane, crease_chains, *, thickness=None, per_segment=
 
 
 #: Seconds the time cap must still hold for the shells' route after a stall (it needs tens of seconds
-#: where it succeeds: 42 s for the 3-crease sample at 1,529 triangles).
+#: where it succeeds: 23 s for the 3-crease sample at 1,529 triangles).
 SHELLS_MIN_SECONDS = 10.0
 
 

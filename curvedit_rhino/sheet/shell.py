@@ -158,7 +158,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         steps on the two-piece drawing; 1e-10 takes 26).
     second_order : bool
         Newton's steps with a second-order correction (one more solve with the step's factor), where it
-        lowers P more than the plain step: 25 against 41 s for the shells' ladder of the 3-crease sample
+        lowers P more than the plain step: 23 against 41 s for the shells' ladder of the 3-crease sample
         (1,529 triangles), 31 against 137 factorisations for the two-piece drawing at t = 0.006, the same
         forms (docs/sheet_method.md, round 9). False: the plain steps.
     factorizer : str
