@@ -350,7 +350,11 @@ def test_a_crease_whose_angle_varies_widely_is_flagged():
     closed = fold(sd.annulus(1), 600)
     assert closed.converged and closed.angle_max[0] - closed.angle_min[0] > 20.0
     flagged = [w for w in closed.warnings if "fold angle runs from" in w]
-    assert len(flagged) == 1 and flagged[0].startswith("crease 1: ")
+    assert len(flagged) == 1 and flagged[0].startswith("crease 1: ") and "--shell-thickness" in flagged[0]
+    # A shell's form settles on refinement (docs/sheet_shell.md): not flagged, though its angle varies too.
+    shell = fold(sd.annulus(1), 600, thickness=0.006)
+    assert shell.converged and shell.angle_max[0] - shell.angle_min[0] > 20.0
+    assert not any("fold angle runs from" in w for w in shell.warnings)
     # Two non-parallel open creases keep their angles within a few degrees of the mean: no warning.
     fan = fold(sd.fan(), 600)
     assert fan.converged and not any("fold angle runs from" in w for w in fan.warnings)

@@ -385,14 +385,17 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickn
                             f"that region's rulings touch the crease, but this form folds it {least:.3g} degrees or "
                             f"more everywhere, so the region bends at the mesh's scale (cut a hole inside the "
                             f"crease for a smooth fold)")
-    for k in range(len(sheet.crease_edges)) if solve.converged else ():
+    for k in range(len(sheet.crease_edges)) if solve.converged and thickness is None else ():
         # Curved-folding theory: beside a crease folded by theta(s) the sheet's curvature is
-        # kappa_n + (tau -+ theta'/2)^2 / kappa_n, large where theta changes fast and is small.
+        # kappa_n + (tau -+ theta'/2)^2 / kappa_n, large where theta changes fast and is small. (Not for a
+        # shell: its form settles on refinement, docs/sheet_shell.md.)
         if maxs[k] - mins[k] > ANGLE_RANGE_OF_MEAN * abs(means[k]):
             warnings.append(f"crease {k + 1}: its fold angle runs from {mins[k]:.3g} to {maxs[k]:.3g} degrees along it "
                             f"(mean {means[k]:.3g}); where a crease's angle varies this much the sheet beside it "
                             f"curves more sharply than the mesh resolves, and the form and its bending change with "
-                            f"the mesh (docs/sheet_closed_crease.md): compare with a finer mesh size")
+                            f"the mesh (docs/sheet_closed_crease.md): compare with a finer mesh size, or fold it as a "
+                            f"shell of the sheet's real thickness (--shell-thickness T), whose form and bending "
+                            f"settle on refinement (docs/sheet_shell.md)")
     bends = angles[sheet.hinge_bends]
     strains = np.abs(sheet.springs.strains(x))
     strain = float(strains.max())
