@@ -4,7 +4,7 @@ import pytest
 import sheet_drawings as sd
 
 from curvedit_rhino.errors import InputError
-from curvedit_rhino.sheet import fold_sheet, sheet_fold_document
+from curvedit_rhino.sheet import flat_sheet, fold_sheet, sheet_fold_document
 from curvedit_rhino.sheet.fold_input import fold_fold_pattern
 from curvedit_rhino.sheet.rulings import straightness
 
@@ -358,3 +358,17 @@ def test_a_crease_whose_angle_varies_widely_is_flagged():
     # Two non-parallel open creases keep their angles within a few degrees of the mean: no warning.
     fan = fold(sd.fan(), 600)
     assert fan.converged and not any("fold angle runs from" in w for w in fan.warnings)
+
+
+def test_the_flat_mesh_is_the_same_at_any_scale():
+    # Triangle reads its area bound's digits and points only: written as 1.2e-05 (a small drawing, or one in
+    # metres) it bounded the area by 1.2, and the mesh came out coarser than asked (273 triangles, not 332).
+    drawing = sd.annulus(3)
+    meshes = []
+    for scale in (1.0, 2.0**-10):
+        scaled = {key: [c * scale for c in drawing[key]] for key in ("outlines", "holes", "creases")}
+        sheet, _, _ = flat_sheet(scaled["outlines"], scaled["creases"], drawing["angles"], holes=scaled["holes"],
+                                 triangles=300)
+        meshes.append((sheet.vertices_xyz / scale, sheet.faces_vertices))
+    assert np.array_equal(meshes[0][1], meshes[1][1])
+    assert np.allclose(meshes[0][0], meshes[1][0], rtol=0, atol=1e-12)

@@ -263,6 +263,19 @@ def test_the_shells_route_after_a_stall_needs_time_left_and_can_be_turned_off():
     assert through.seconds > off.seconds
 
 
+def test_the_shells_route_is_the_same_in_any_unit():
+    # The ladder's first shell is a share of the sheet's size, not 0.012 model units: at 1/1024 of the size
+    # 0.012 was thicker than a tenth of the sheet (an InputError from inside the fold), and at 1,024 times
+    # nearly isometric from the start. Powers of two scale the drawing exactly, so the mesh is the same.
+    drawing = sd.annulus(3)
+    through = _fold(drawing, None, 300)
+    for scale in (2.0**-10, 2.0**10):
+        scaled = {key: [c * scale for c in drawing[key]] for key in ("outlines", "holes", "creases")}
+        folded = _fold({**drawing, **scaled}, None, 300)
+        assert len(folded.faces_vertices) == len(through.faces_vertices)
+        assert folded.converged and folded.route == "shells after a stall" and folded.max_strain <= 1e-9
+        assert folded.bending_energy == pytest.approx(through.bending_energy, rel=1e-6)
+
 
 def test_newtons_second_order_correction_keeps_the_form_and_saves_steps():
     # The two-piece drawing's free seam: a nearly flat mode, where the plain Newton steps crawl.

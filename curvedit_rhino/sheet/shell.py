@@ -343,10 +343,17 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
                       reached=1.0 if reason == CONVERGED else 0.0, factor_seconds=stats["factor_seconds"])
 
 
-def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
+#: The shells' ladder's first thickness against the sheet's size (the diagonal of its box): 0.012 on the
+#: test annuli, 4 across (diagonal 4 sqrt 2), where it was measured (docs/sheet_thin_limit.md). Relative, so
+#: that a drawing in millimetres or in metres starts the same ladder.
+THICKEST_OF_SIZE = 0.012 / (4.0 * np.sqrt(2.0))
+
+
+def thin_limit(sheet, *, thickest=None, factor=0.5, strain=1e-11, max_seconds=600.0, per_segment=False,
                perturbation=1e-6, seed=0, log=None, until=None, until_strain=1e-5):
-    """The shells' ladder towards the isometric sheet: folded at ``thickest``, then thinner by ``factor``
-    from each form, until the largest strain is below ``strain``.
+    """The shells' ladder towards the isometric sheet: folded at ``thickest`` (model units; by default
+    :data:`THICKEST_OF_SIZE` of the sheet's size), then thinner by ``factor`` from each form, until the
+    largest strain is below ``strain``.
 
     It also ends where the strain stops falling (three rungs in a row that lower it by less than a
     fifth: no isometric form lies along this path on this mesh), below a thickness of 1e-9 of the
@@ -368,7 +375,9 @@ def thin_limit(sheet, *, thickest=0.012, factor=0.5, strain=1e-11, max_seconds=6
     rungs : list of (thickness, SheetSolve)
     """
     t0 = time.perf_counter()
-    thinnest = 1e-9 * float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    thinnest = 1e-9 * size
+    thickest = THICKEST_OF_SIZE * size if thickest is None else thickest
     thickness, x, rungs, reached, slow = float(thickest), None, [], np.inf, 0
     while True:
         left = max_seconds - (time.perf_counter() - t0)

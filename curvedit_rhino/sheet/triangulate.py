@@ -501,7 +501,11 @@ class _Drawing:
         if hole_points:
             pslg["holes"] = np.array(hole_points)
         max_area = np.sqrt(3.0) / 4.0 * mesh_size**2
-        out = triangle.triangulate(pslg, f"pq{MIN_ANGLE:g}YYa{max_area:.17g}")
+        # Positional digits: Triangle reads a switch's number as digits and points only, so "a1.2e-05" would
+        # bound the area by 1.2 (and read the rest as other switches): a drawing in metres meshed coarser
+        # than asked.
+        area_digits = np.format_float_positional(max_area, unique=True, trim="-")
+        out = triangle.triangulate(pslg, f"pq{MIN_ANGLE:g}YYa{area_digits}")
         if not np.allclose(out["vertices"][:len(vertices)], pslg["vertices"]):
             raise InputError(f"outline {piece + 1}: the triangulation moved an input point (curves too close to each "
                              f"other for mesh size {mesh_size:g})")
