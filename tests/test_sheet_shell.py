@@ -10,7 +10,8 @@ from drawings import run_cli
 
 from curvedit_rhino.errors import InputError
 from curvedit_rhino.sheet import flat_sheet, fold_sheet
-from curvedit_rhino.sheet.shell import HARD, PLATE_RATIO, ShellEnergy, edge_areas, solve_thick_sheet
+from curvedit_rhino.sheet.shell import (HARD, PLATE_RATIO, THICKEST_OF_SIZE, ShellEnergy, edge_areas,
+                                        solve_thick_sheet)
 
 
 def _fold(drawing, thickness, triangles=500, **options):
@@ -174,7 +175,11 @@ def test_thinner_shells_lead_to_an_isometric_form_that_the_isometric_solver_fini
     x, rungs = thin_limit(sheet, strain=1e-10, max_seconds=120)
     strains = [float(np.abs(sheet.springs.strains(s.positions)).max()) for _, s in rungs]
     assert strains[-1] <= 1e-10 and all(b < a for a, b in zip(strains, strains[1:]))  # thinner: less strain
-    assert [t for t, _ in rungs] == pytest.approx([0.012 * 0.5**k for k in range(len(rungs))])
+    # From about 0.012 (the same share of any sheet's size; this mesh's box is 4 across less its chords'
+    # sag), halved each rung.
+    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    assert rungs[0][0] == pytest.approx(0.012, rel=0.01) and rungs[0][0] == pytest.approx(THICKEST_OF_SIZE * size)
+    assert [t for t, _ in rungs] == pytest.approx([rungs[0][0] * 0.5**k for k in range(len(rungs))])
     finished = solve_sheet(sheet, start=x, attempts=())
     assert finished.converged and np.abs(sheet.springs.strains(finished.positions)).max() <= 1e-9
 
