@@ -348,7 +348,8 @@ def section_scaling(lines, quick):
 def section_annuli(lines, quick):
     lines += ["## (f) The 2- and 3-crease annuli: angle, width, mesh", "",
               "Annuli of inner radius 0.5, creases evenly spaced, alternating valley and mountain.", "",
-              "| creases | outer radius | angles | triangles | converged | max strain | reached min / max (deg) | route |",
+              ("| creases | outer radius | angles | triangles | converged | max strain | reached min / max (deg) "
+               "| route |"),
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     specs = [(2, 2.0, 20.0, None, 1200), (2, 3.0, 40.0, None, 1200), (3, 2.0, 20.0, None, 1200),
              (3, 3.5, 30.0, None, 1200)]
