@@ -223,7 +223,7 @@ ANNULUS3 = ("--model", "sheet", "--outline", "outline", "--hole", "hole", "--cre
 def test_after_the_ladders_stall_the_fold_goes_on_through_thinner_shells(tmp_path, samples):
     # The 3-crease sample at equal angles: the isometric ladders stall within seconds; the shells' route
     # then folds it isometrically (README, "Its known limits"). The cap is raised from the default 60 s
-    # only so that a slow machine does not fail the test (about 26 s here).
+    # only so that a slow machine does not fail the test (22 to 27 s here).
     code, stdout, stderr = run_cli("fold", samples / "sheet_annulus_3creases.3dm", "-o", tmp_path / "o.3dm",
                                    *ANNULUS3, "--triangles", "1500", "--max-seconds", "300", "--json")
     assert code == 0, stderr
