@@ -60,11 +60,6 @@ def main(argv=None):
 
     from curvedit_rhino.sheet import flat_sheet
     from curvedit_rhino.sheet.shell import solve_thick_sheet, solve_through_thin_limit
-    from curvedit_rhino.terms import HingeBending
-
-    def bending_of(sheet):
-        return HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends]).energy
-
     header = ["drawing", "triangles", "converged, plain / corrected", "factorisations", "seconds",
               "factorisations, ratio", "seconds, ratio", "bending"]
     say("# The shell's Newton steps: plain and with the second-order correction (benchmarks/bench_shell_newton.py)")
@@ -78,7 +73,7 @@ def main(argv=None):
                 d = make()
                 sheet = flat_sheet(d["outlines"], d["creases"], d["angles"], holes=d["holes"], triangles=triangles)[0]
                 both = fold_both(sheet, lambda s, so: solve_thick_sheet(s, args.thickness, max_seconds=600,
-                                                                        second_order=so), bending_of(sheet))
+                                                                        second_order=so), sheet.bending.energy)
                 rows.append(rows_of(name, len(sheet.faces_vertices), both))
                 print(rows[-1], flush=True)
         table(header, rows)
@@ -100,7 +95,7 @@ def main(argv=None):
                 finally:
                     shell.solve_thick_sheet = plain
 
-            both = fold_both(sheet, through, bending_of(sheet))
+            both = fold_both(sheet, through, sheet.bending.energy)
             say("Through thinner and thinner shells to the isometric sheet (`solve_through_thin_limit`), the "
                 "3-crease sample at (40, -40, 40):")
             say()

@@ -40,7 +40,6 @@ def main(argv=None):
 
     from curvedit_rhino.sheet import flat_sheet
     from curvedit_rhino.sheet.shell import solve_thick_sheet
-    from curvedit_rhino.terms import HingeBending
 
     counts = [int(t) for t in args.triangles.split(",")]
     thicknesses = [float(t) for t in args.thicknesses.split(",")]
@@ -58,7 +57,7 @@ def main(argv=None):
             sheet = flat_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
                                triangles=count)[0]
             meshes.append(len(sheet.faces_vertices))
-            energy = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends]).energy
+            energy = sheet.bending.energy
             x = None
             for t in thicknesses:
                 tic = time.perf_counter()

@@ -29,7 +29,6 @@ from benchmarks.markdown_log import load, say, table, write  # noqa: E402
 from curvedit_rhino.sheet import flat_sheet  # noqa: E402
 from curvedit_rhino.sheet.shell import thin_limit  # noqa: E402
 from curvedit_rhino.sheet.solve import solve_sheet  # noqa: E402
-from curvedit_rhino.terms import HingeBending  # noqa: E402
 
 CASES = [("1-crease annulus", lambda: sd.annulus(1), 600), ("1-crease annulus", lambda: sd.annulus(1), 1250),
          ("1-crease annulus", lambda: sd.annulus(1), 2500), ("3-crease annulus", lambda: sd.annulus(3), 600),
@@ -39,7 +38,7 @@ CASES = [("1-crease annulus", lambda: sd.annulus(1), 600), ("1-crease annulus", 
 def study(name, drawing, triangles):
     sheet = flat_sheet(drawing["outlines"], drawing["creases"], drawing["angles"], holes=drawing["holes"],
                        triangles=triangles)[0]
-    bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
+    bending = sheet.bending
 
     def strain(x):
         return float(np.abs(sheet.springs.strains(x)).max())

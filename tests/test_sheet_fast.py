@@ -18,7 +18,6 @@ import sheet_drawings as sd  # noqa: E402
 from curvedit_rhino.geometry import dihedral  # noqa: E402
 from curvedit_rhino.sheet import flat_sheet, linalg  # noqa: E402
 from curvedit_rhino.sheet.solve import SheetConditions, solve_sheet, solve_sheet_once  # noqa: E402
-from curvedit_rhino.terms import HingeBending  # noqa: E402
 from curvedit_rhino.terms.bending import hinge_jacobian, hinge_layout  # noqa: E402
 
 pytest.importorskip("triangle")
@@ -78,8 +77,7 @@ def test_hinge_jacobian_is_the_coo_construction_to_the_bit(small_sheet, seed):
 
 
 def test_gram_is_the_transposed_csr_product_to_the_bit(small_sheet):
-    bends = small_sheet.hinge_bends
-    bending = HingeBending(small_sheet.hinges[bends], small_sheet.hinge_weight[bends])
+    bending = small_sheet.bending
     A = bending.jacobian(bent(small_sheet, 2))
     reference = (A.T @ A).tocsr().T  # the former construction
     reference.sum_duplicates()
@@ -109,8 +107,7 @@ def solve_with_tries(sheet, **options):
 
 
 def bending_of(sheet, x):
-    bends = sheet.hinge_bends
-    return HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends]).energy(x)
+    return sheet.bending.energy(x)
 
 
 # At about 1,000 triangles the shipped ladder's rungs end before their 8 steps and no try is made; with

@@ -177,8 +177,8 @@ def test_thinner_shells_lead_to_an_isometric_form_that_the_isometric_solver_fini
     assert strains[-1] <= 1e-10 and all(b < a for a, b in zip(strains, strains[1:]))  # thinner: less strain
     # From about 0.012 (the same share of any sheet's size; this mesh's box is 4 across less its chords'
     # sag), halved each rung.
-    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
-    assert rungs[0][0] == pytest.approx(0.012, rel=0.01) and rungs[0][0] == pytest.approx(THICKEST_OF_SIZE * size)
+    assert rungs[0][0] == pytest.approx(0.012, rel=0.01)
+    assert rungs[0][0] == pytest.approx(THICKEST_OF_SIZE * sheet.size)
     assert [t for t, _ in rungs] == pytest.approx([rungs[0][0] * 0.5**k for k in range(len(rungs))])
     finished = solve_sheet(sheet, start=x, attempts=())
     assert finished.converged and np.abs(sheet.springs.strains(finished.positions)).max() <= 1e-9

@@ -399,9 +399,7 @@ def make_result(sheet, plane, solve, crease_chains, *, with_rulings=True, thickn
     bends = angles[sheet.hinge_bends]
     strains = np.abs(sheet.springs.strains(x))
     strain = float(strains.max())
-    from ..terms import HingeBending
-
-    energy = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends]).energy(x)
+    energy = sheet.bending.energy(x)
     if with_rulings:
         flat_lines, folded_lines = trace_rulings(sheet, x)
     else:

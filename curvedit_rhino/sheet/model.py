@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import dihedral
-from ..terms import SpringLengths
+from ..terms import HingeBending, SpringLengths
 
 
 @dataclass
@@ -72,6 +72,18 @@ class Sheet:
     def springs(self):
         """Every edge as a spring, for :class:`curvedit_rhino.solvers.monitor.Monitor`."""
         return SpringLengths(self.edges_vertices, self.edges_restlength)
+
+    @property
+    def bending(self):
+        """The hinge energy of the hinges that bend (not the creases', nor a free seam's): the term whose
+        energy is the sheet's bending."""
+        return HingeBending(self.hinges[self.hinge_bends], self.hinge_weight[self.hinge_bends])
+
+    @property
+    def size(self):
+        """The diagonal of the flat sheet's box (model units): what its tolerances and thicknesses are
+        shares of."""
+        return float(np.linalg.norm(np.ptp(self.vertices_xyz, axis=0)))
 
     @property
     def faces_area(self):

@@ -106,7 +106,7 @@ def trace_rulings(sheet, x, *, seeds_per_crease=24, step=None, flat_curvature=No
     # One tracing loop: seeds, steps, stops at creases, borders and turns share its state; kept whole.
     flat = sheet.vertices_xyz[:, :2]
     faces = sheet.faces_vertices
-    size = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
+    size = sheet.size
     step = 0.5 * float(sheet.edges_restlength.mean()) if step is None else float(step)
     flat_curvature = 1e-2 / size if flat_curvature is None else float(flat_curvature)
     S_vertex, _ = shape_operators(sheet, x)

@@ -38,7 +38,6 @@ import scipy.sparse
 from ..errors import InputError
 from ..solvers.monitor import Monitor
 from ..solvers.stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
-from ..terms import HingeBending
 from . import linalg
 from .curvature import SheetCurvature
 from .solve import KKT, SheetConditions, SheetSolve, _targets, _unpivoted
@@ -95,7 +94,7 @@ class ShellEnergy:
 
     def __init__(self, sheet, thickness, per_segment=False):
         self.conditions = SheetConditions(sheet, per_segment=per_segment)
-        self.bending = HingeBending(sheet.hinges[sheet.hinge_bends], sheet.hinge_weight[sheet.hinge_bends])
+        self.bending = sheet.bending
         self.curvature = SheetCurvature(sheet, self.conditions, self.bending)
         weight = np.ones(self.conditions.count)
         weight[self.conditions.slices["lengths"]] = np.sqrt(PLATE_RATIO * edge_areas(sheet) / (thickness**2 * HARD))
@@ -175,7 +174,7 @@ def solve_thick_sheet(sheet, thickness, *, per_segment=False, max_seconds=60.0, 
         ``history``: seconds against max strain; ``stationarity``: P's gradient against the bending's.
     """
     t0 = time.perf_counter()
-    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    size = sheet.size
     thickness = check_thickness(thickness, size)
     shell = ShellEnergy(sheet, thickness, per_segment=per_segment)
     monitor = Monitor(sheet, tol_strain=np.inf, max_iterations=max_iterations, max_seconds=max_seconds)
@@ -375,7 +374,7 @@ def thin_limit(sheet, *, thickest=None, factor=0.5, strain=1e-11, max_seconds=60
     rungs : list of (thickness, SheetSolve)
     """
     t0 = time.perf_counter()
-    size = float(np.linalg.norm(np.ptp(sheet.vertices_xyz, axis=0)))
+    size = sheet.size
     thinnest = 1e-9 * size
     thickest = THICKEST_OF_SIZE * size if thickest is None else thickest
     thickness, x, rungs, reached, slow = float(thickest), None, [], np.inf, 0

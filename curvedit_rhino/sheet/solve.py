@@ -66,7 +66,7 @@ import numpy as np
 
 from ..solvers.monitor import Monitor
 from ..solvers.stops import CANCELLED, CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_SECONDS, STALLED
-from ..terms import HingeBending, SheetCreaseHold, SpringLengths
+from ..terms import SheetCreaseHold, SpringLengths
 from .curvature import SheetCurvature
 from . import linalg
 from .model import VALLEY_SIGN
@@ -427,11 +427,10 @@ def solve_sheet_once(sheet, *, per_segment=False,  # noqa: C901
 
     t0 = time.perf_counter()
     conditions = SheetConditions(sheet, per_segment=per_segment)
-    bends = sheet.hinge_bends
-    bending = HingeBending(sheet.hinges[bends], sheet.hinge_weight[bends])
+    bending = sheet.bending
     monitor = Monitor(sheet, tol_strain=tol_strain, max_iterations=max_iterations, max_seconds=max_seconds)
     flat = sheet.vertices_xyz
-    size = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
+    size = sheet.size
     rng = np.random.default_rng(seed)
     largest = max((float(np.abs(t).max()) for t in sheet.crease_targets if len(t)), default=0.0)
     stats = {"iterations": 0, "factor_seconds": 0.0}
